@@ -1,0 +1,103 @@
+cmake_minimum_required(VERSION 3.20)
+project(rotclean VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(ROTCLEAN_TESTS "Build the tests" ON)
+option(ROTCLEAN_BENCH "Build the benchmarks" ON)
+option(ROTCLEAN_SANITIZE "Build everything with AddressSanitizer and UBSan" OFF)
+option(ROTCLEAN_FUZZ "Build the libFuzzer target rotclean_fuzz (needs clang)" OFF)
+
+include(GNUInstallDirs)
+
+# Every dependency is a Debian package; say which one when it is missing.
+macro(rotclean_require pkg debian)
+  find_package(${pkg} ${ARGN} QUIET)
+  if(NOT ${pkg}_FOUND)
+    message(FATAL_ERROR "rotclean needs ${pkg}: install the Debian package '${debian}' "
+                        "(or run tools/setup.sh)")
+  endif()
+endmacro()
+
+rotclean_require(glm libglm-dev)
+rotclean_require(nlohmann_json nlohmann-json3-dev)
+rotclean_require(CLI11 libcli11-dev)
+rotclean_require(meshoptimizer libmeshoptimizer-dev)
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h)
+if(NOT TINYGLTF_INCLUDE_DIR)
+  message(FATAL_ERROR "rotclean needs tinygltf: install the Debian package 'libtinygltf-dev' "
+                      "(or run tools/setup.sh)")
+endif()
+
+if(ROTCLEAN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+
+set(ROTCLEAN_WARNINGS -Wall -Wextra)
+
+# The library: one .cpp per public header, private helpers beside them.
+file(GLOB ROTCLEAN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(rotclean ${ROTCLEAN_SOURCES})
+add_library(rotclean::rotclean ALIAS rotclean)
+target_include_directories(rotclean
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${TINYGLTF_INCLUDE_DIR})
+target_link_libraries(rotclean PUBLIC glm::glm PRIVATE nlohmann_json::nlohmann_json
+                      meshoptimizer::meshoptimizer)
+target_compile_options(rotclean PRIVATE ${ROTCLEAN_WARNINGS})
+set_target_properties(rotclean PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The command line.
+file(GLOB ROTCLEAN_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli/*.cpp)
+add_executable(rotclean_cli ${ROTCLEAN_CLI_SOURCES})
+set_target_properties(rotclean_cli PROPERTIES OUTPUT_NAME rotclean)
+target_link_libraries(rotclean_cli PRIVATE rotclean CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(rotclean_cli PRIVATE ${ROTCLEAN_WARNINGS})
+target_compile_definitions(rotclean_cli PRIVATE ROTCLEAN_VERSION="${PROJECT_VERSION}")
+
+# Install and export a CMake package: find_package(rotclean) + rotclean::rotclean.
+install(TARGETS rotclean EXPORT rotcleanTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS rotclean_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/rotclean DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT rotcleanTargets NAMESPACE rotclean:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rotclean)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/rotcleanConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/rotcleanConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rotclean)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/rotcleanConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/rotcleanConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/rotcleanConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rotclean)
+
+if(ROTCLEAN_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(ROTCLEAN_BENCH)
+  rotclean_require(benchmark libbenchmark-dev)
+  file(GLOB ROTCLEAN_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench/*.cpp)
+  if(ROTCLEAN_BENCH_SOURCES)
+    add_executable(rotclean_bench ${ROTCLEAN_BENCH_SOURCES})
+    target_link_libraries(rotclean_bench PRIVATE rotclean benchmark::benchmark benchmark::benchmark_main)
+  endif()
+endif()
+
+if(ROTCLEAN_FUZZ)
+  file(GLOB ROTCLEAN_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/*.cpp)
+  if(ROTCLEAN_FUZZ_SOURCES)
+    add_executable(rotclean_fuzz ${ROTCLEAN_FUZZ_SOURCES})
+    target_link_libraries(rotclean_fuzz PRIVATE rotclean)
+    target_compile_options(rotclean_fuzz PRIVATE -fsanitize=fuzzer)
+    target_link_options(rotclean_fuzz PRIVATE -fsanitize=fuzzer)
+  endif()
+endif()

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs everything rotclean needs to build and test on a fresh Debian machine:
+# the C++ libraries (Debian packages) and the pinned Khronos glTF validator (npm).
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+pkgs=(cmake g++ pkg-config libtinygltf-dev libglm-dev libeigen3-dev libgtest-dev libgmock-dev
+      libbenchmark-dev libcli11-dev nlohmann-json3-dev libstb-dev libmeshoptimizer-dev nodejs npm)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  sudo_cmd=""
+  [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
+  $sudo_cmd apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq "${missing[@]}"
+fi
+if [ "${ROTCLEAN_NO_NPM:-0}" != 1 ] && [ ! -d "$here/validator/node_modules/gltf-validator" ]; then
+  (cd "$here/validator" && npm ci --no-audit --no-fund --loglevel=error)
+fi
