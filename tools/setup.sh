@@ -15,6 +15,11 @@ if ((${#missing[@]})); then
   $sudo_cmd apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq "${missing[@]}"
 fi
-if [ "${ROTCLEAN_NO_NPM:-0}" != 1 ] && [ ! -d "$here/validator/node_modules/gltf-validator" ]; then
-  (cd "$here/validator" && npm ci --no-audit --no-fund --loglevel=error)
+# Pinned npm tools the tests use as independent judges: the Khronos validator and three.js.
+if [ "${ROTCLEAN_NO_NPM:-0}" != 1 ]; then
+  for tool in validator threejs; do
+    if [ ! -d "$here/$tool/node_modules" ]; then
+      (cd "$here/$tool" && npm ci --no-audit --no-fund --loglevel=error)
+    fi
+  done
 fi

@@ -1,0 +1,133 @@
+// Plays two glTF files with three.js's own GLTFLoader and AnimationMixer (a real web player,
+// independent of rotclean's code) and measures how far apart they are, as rotclean's metric
+// defines it: every node carries virtual vertices at a shell distance (model space) along its
+// local +-x, +-y, +-z axes; the error is their largest displacement in model space, in mm. Also
+// reports the largest local rotation angle (degrees) between matching nodes.
+//
+// usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM]
+// Prints one JSON object: {"animations": [{name, index, duration, max_object_mm, max_angle_deg,
+// worst_node, worst_time}], "max_object_mm", "max_angle_deg"}. Nodes are matched by glTF node
+// index, animations by name (else index). Exit 2 on usage or load errors.
+import * as THREE from 'three';
+import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+import { readFile } from 'node:fs/promises';
+import path from 'node:path';
+
+// three's FileLoader (used for data: URIs) reports progress with a DOM ProgressEvent.
+globalThis.ProgressEvent ??= class ProgressEvent extends Event {
+  constructor(type, init = {}) { super(type); Object.assign(this, init); }
+};
+
+const args = process.argv.slice(2);
+const files = [];
+let rate = 1000;
+let shellMm = 30;
+for (let i = 0; i < args.length; ++i) {
+  if (args[i] === '--rate') rate = Number(args[++i]);
+  else if (args[i] === '--shell-mm') shellMm = Number(args[++i]);
+  else files.push(args[i]);
+}
+if (files.length !== 2 || !(rate > 0) || !(shellMm > 0)) {
+  console.error('usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM]');
+  process.exit(2);
+}
+
+// Textures are irrelevant to animation: never decode images (Node has no DOM to do it).
+function makeLoader(file) {
+  const loader = new GLTFLoader();
+  loader.register(() => ({ name: 'rotclean_no_textures', loadTexture: () => Promise.resolve(new THREE.Texture()) }));
+  const dir = path.dirname(path.resolve(file));
+  return { loader, dir };
+}
+
+async function load(file) {
+  const { loader, dir } = makeLoader(file);
+  const bytes = await readFile(file);
+  let data = bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength);
+  if (!file.toLowerCase().endsWith('.glb')) {
+    // Inline external buffers as data: URIs so the loader needs no file fetches.
+    const json = JSON.parse(bytes.toString('utf8'));
+    for (const b of json.buffers || []) {
+      if (b.uri && !b.uri.startsWith('data:')) {
+        const bin = await readFile(path.resolve(dir, decodeURIComponent(b.uri)));
+        b.uri = 'data:application/octet-stream;base64,' + bin.toString('base64');
+      }
+    }
+    for (const img of json.images || []) delete img.uri;  // never fetched: textures are stubbed
+    data = JSON.stringify(json);
+  }
+  return new Promise((resolve, reject) => loader.parse(data, '', resolve, reject));
+}
+
+function nodeMap(gltf) {
+  const byIndex = new Map();
+  gltf.scene.traverse((o) => {
+    const a = gltf.parser.associations.get(o);
+    if (a && a.nodes !== undefined && !byIndex.has(a.nodes)) byIndex.set(a.nodes, o);
+  });
+  return byIndex;
+}
+
+function setup(gltf, clip) {
+  const mixer = new THREE.AnimationMixer(gltf.scene);
+  const action = mixer.clipAction(clip);
+  action.setLoop(THREE.LoopOnce, 1);
+  action.clampWhenFinished = true;
+  action.play();
+  return mixer;
+}
+
+const [a, b] = await Promise.all(files.map((f) => load(f).catch((e) => {
+  console.error(`${f}: ${e.message || e}`);
+  process.exit(2);
+})));
+const nodesA = nodeMap(a);
+const nodesB = nodeMap(b);
+const shell = shellMm / 1000;
+const result = { animations: [], max_object_mm: 0, max_angle_deg: 0 };
+const axes = [];
+for (const s of [1, -1]) for (let k = 0; k < 3; ++k) { const v = [0, 0, 0]; v[k] = s; axes.push(v); }
+const pa = new THREE.Vector3(), pb = new THREE.Vector3(), col = new THREE.Vector3();
+
+for (let ai = 0; ai < a.animations.length; ++ai) {
+  const clipA = a.animations[ai];
+  const clipB = b.animations.find((c) => clipA.name && c.name === clipA.name) || b.animations[ai];
+  if (!clipB) continue;
+  const mixA = setup(a, clipA), mixB = setup(b, clipB);
+  const duration = Math.max(clipA.duration, clipB.duration);
+  const steps = Math.max(1, Math.ceil(duration * rate));
+  const entry = { name: clipA.name, index: ai, duration, max_object_mm: 0, max_angle_deg: 0, worst_node: -1, worst_time: 0 };
+  for (let i = 0; i <= steps; ++i) {
+    const t = Math.min(duration, (i * duration) / steps);
+    mixA.setTime(t); mixB.setTime(t);
+    a.scene.updateMatrixWorld(true); b.scene.updateMatrixWorld(true);
+    for (const [index, oa] of nodesA) {
+      const ob = nodesB.get(index);
+      if (!ob) continue;
+      const ma = oa.matrixWorld, mb = ob.matrixWorld;
+      for (const v of axes) {
+        const k = v.findIndex((c) => c !== 0);
+        col.setFromMatrixColumn(ma, k);
+        const len = col.length();
+        if (!(len > 0)) continue;
+        pa.set(v[0], v[1], v[2]).multiplyScalar(shell / len);
+        pb.copy(pa);
+        pa.applyMatrix4(ma); pb.applyMatrix4(mb);
+        const mm = pa.distanceTo(pb) * 1000;
+        if (mm > entry.max_object_mm) { entry.max_object_mm = mm; entry.worst_node = index; entry.worst_time = t; }
+      }
+      // 2 acos|dot| in a form that stays accurate near zero: 2 atan2(|a - s b|, |a + s b|).
+      const qa = oa.quaternion, qb = ob.quaternion;
+      const s = qa.dot(qb) < 0 ? -1 : 1;
+      const dm = Math.hypot(qa.x - s * qb.x, qa.y - s * qb.y, qa.z - s * qb.z, qa.w - s * qb.w);
+      const dp = Math.hypot(qa.x + s * qb.x, qa.y + s * qb.y, qa.z + s * qb.z, qa.w + s * qb.w);
+      const deg = (2 * Math.atan2(dm, dp) * 180) / Math.PI;
+      if (deg > entry.max_angle_deg) entry.max_angle_deg = deg;
+    }
+  }
+  result.animations.push(entry);
+  result.max_object_mm = Math.max(result.max_object_mm, entry.max_object_mm);
+  result.max_angle_deg = Math.max(result.max_angle_deg, entry.max_angle_deg);
+  mixA.stopAllAction(); mixB.stopAllAction();
+}
+console.log(JSON.stringify(result));
