@@ -34,9 +34,19 @@ if(NOT TINYGLTF_INCLUDE_DIR)
                       "(or run tools/setup.sh)")
 endif()
 
-if(ROTCLEAN_SANITIZE)
+# Sanitizers apply to every target defined below (library, CLI, tests), so a report from any of
+# them fails the run; -fno-sanitize-recover makes UBSan stop at the first finding.
+if(ROTCLEAN_SANITIZE OR ROTCLEAN_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+if(ROTCLEAN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "ROTCLEAN_FUZZ needs clang (libFuzzer): configure with "
+                        "-DCMAKE_CXX_COMPILER=clang++ (Debian: clang, libclang-rt-14-dev)")
+  endif()
+  # Coverage instrumentation for the library too, so libFuzzer sees inside the loader.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 set(ROTCLEAN_WARNINGS -Wall -Wextra)
@@ -97,7 +107,8 @@ if(ROTCLEAN_FUZZ)
   if(ROTCLEAN_FUZZ_SOURCES)
     add_executable(rotclean_fuzz ${ROTCLEAN_FUZZ_SOURCES})
     target_link_libraries(rotclean_fuzz PRIVATE rotclean)
-    target_compile_options(rotclean_fuzz PRIVATE -fsanitize=fuzzer)
+    target_include_directories(rotclean_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    target_compile_options(rotclean_fuzz PRIVATE -fsanitize=fuzzer ${ROTCLEAN_WARNINGS})
     target_link_options(rotclean_fuzz PRIVATE -fsanitize=fuzzer)
   endif()
 endif()
