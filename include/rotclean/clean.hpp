@@ -62,6 +62,7 @@ struct Totals {
 struct CleanReport {
   std::string input;
   std::string output;
+  CleanOptions options;  // what was asked (echoed in the JSON report)
   std::vector<AnimationReport> animations;
   Totals totals;
   Repairs repairs;

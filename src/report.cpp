@@ -1,0 +1,155 @@
+// The clean report as JSON (names are a stable interface: scripts read them; README documents
+// them) and as a short aligned text table for people.
+#include <algorithm>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "rotclean/clean.hpp"
+
+namespace rotclean {
+
+namespace {
+
+nlohmann::json channel_json(const ChannelReport& c) {
+  return {{"channel", c.channel},
+          {"node", c.node},
+          {"node_name", c.node_name},
+          {"joint", c.is_joint},
+          {"interpolation_in", to_string(c.interpolation_in)},
+          {"interpolation_out", to_string(c.interpolation_out)},
+          {"keys_in", c.keys_in},
+          {"keys_out", c.keys_out},
+          {"flips_fixed", c.flips_fixed},
+          {"normalized", c.normalized},
+          {"max_angle_deg", c.max_angle_deg},
+          {"max_object_mm", c.max_object_mm}};
+}
+
+std::string format(const char* fmt, double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, value);
+  return buf;
+}
+
+std::string pad(std::string s, std::size_t width, bool right = false) {
+  if (s.size() >= width) return s;
+  return right ? std::string(width - s.size(), ' ') + s : s + std::string(width - s.size(), ' ');
+}
+
+std::string node_label(const ChannelReport& c) {
+  std::string name = c.node_name;
+  if (name.size() > 24) name = name.substr(0, 23) + "~";
+  std::string s = std::to_string(c.node);
+  if (!name.empty()) s += " " + name;
+  if (c.is_joint) s += " *";
+  return s;
+}
+
+std::string interp_label(const ChannelReport& c) {
+  if (c.interpolation_in == c.interpolation_out) return to_string(c.interpolation_in);
+  return std::string(to_string(c.interpolation_in)) + ">" + to_string(c.interpolation_out);
+}
+
+constexpr std::size_t kMaxRows = 10;
+
+}  // namespace
+
+std::string report_json(const CleanReport& r) {
+  nlohmann::json j;
+  j["input"] = r.input;
+  j["output"] = r.output;
+  j["seconds"] = r.seconds;
+  j["options"] = {{"rate_hz", r.options.rate_hz ? nlohmann::json(*r.options.rate_hz)
+                                                : nlohmann::json("source")},
+                  {"interp", to_string(r.options.interp)},
+                  {"strict", r.options.strict},
+                  {"shell_mm", r.options.shell_mm}};
+  j["warnings"] = r.warnings;
+  j["repairs"] = {{"strided_accessors", r.repairs.strided_accessors},
+                  {"min_max_fixed", r.repairs.min_max_fixed},
+                  {"duplicate_times", r.repairs.duplicate_times}};
+  nlohmann::json anims = nlohmann::json::array();
+  for (const AnimationReport& a : r.animations) {
+    nlohmann::json channels = nlohmann::json::array();
+    for (const ChannelReport& c : a.channels) channels.push_back(channel_json(c));
+    anims.push_back(
+        {{"index", a.index}, {"name", a.name}, {"duration", a.duration}, {"channels", channels}});
+  }
+  j["animations"] = anims;
+  const Totals& t = r.totals;
+  j["totals"] = {{"animations", t.animations},
+                 {"channels", t.channels},
+                 {"keys_in", t.keys_in},
+                 {"keys_out", t.keys_out},
+                 {"flips_fixed", t.flips_fixed},
+                 {"normalized", t.normalized},
+                 {"max_angle_deg", t.max_angle_deg},
+                 {"max_object_mm", t.max_object_mm}};
+  return j.dump(2) + "\n";
+}
+
+std::string report_table(const CleanReport& r) {
+  std::string s = r.input;
+  if (!r.output.empty()) s += " -> " + r.output;
+  s += "  (" + format("%.2f", r.seconds) + " s)\n";
+  const std::vector<std::string> head = {"channel", "node", "interp",  "keys in", "out",
+                                         "flips",   "norm", "max deg", "max mm"};
+  for (const AnimationReport& a : r.animations) {
+    s += "animation " + std::to_string(a.index);
+    if (!a.name.empty()) s += " \"" + a.name + "\"";
+    s += ": " + format("%.3f", a.duration) + " s, " + std::to_string(a.channels.size()) +
+         " rotation channel" + (a.channels.size() == 1 ? "" : "s") + "\n";
+    if (a.channels.empty()) continue;
+
+    // Worst first when the table would be long; otherwise source order reads best.
+    std::vector<const ChannelReport*> rows;
+    for (const ChannelReport& c : a.channels) rows.push_back(&c);
+    if (rows.size() > kMaxRows)
+      std::stable_sort(rows.begin(), rows.end(),
+                       [](const ChannelReport* x, const ChannelReport* y) {
+                         if (x->max_object_mm != y->max_object_mm)
+                           return x->max_object_mm > y->max_object_mm;
+                         return x->max_angle_deg > y->max_angle_deg;
+                       });
+    const std::size_t shown = std::min(rows.size(), kMaxRows);
+
+    std::vector<std::vector<std::string>> cells;
+    cells.push_back(head);
+    for (std::size_t i = 0; i < shown; ++i) {
+      const ChannelReport& c = *rows[i];
+      cells.push_back({std::to_string(c.channel), node_label(c), interp_label(c),
+                       std::to_string(c.keys_in), std::to_string(c.keys_out),
+                       std::to_string(c.flips_fixed), std::to_string(c.normalized),
+                       format("%.5f", c.max_angle_deg), format("%.4f", c.max_object_mm)});
+    }
+    std::vector<std::size_t> width(head.size(), 0);
+    for (const auto& row : cells)
+      for (std::size_t k = 0; k < row.size(); ++k) width[k] = std::max(width[k], row[k].size());
+    for (const auto& row : cells) {
+      std::string line = " ";
+      for (std::size_t k = 0; k < row.size(); ++k) {
+        const bool numeric = k != 1 && k != 2;  // node and interpolation are left-aligned
+        line += " " + pad(row[k], width[k], numeric);
+      }
+      while (!line.empty() && line.back() == ' ') line.pop_back();
+      s += line + "\n";
+    }
+    if (rows.size() > shown)
+      s += "  ... " + std::to_string(rows.size() - shown) + " more (see --report)\n";
+  }
+  const Totals& t = r.totals;
+  s += "total: " + std::to_string(t.animations) + " animation" + (t.animations == 1 ? "" : "s") +
+       ", " + std::to_string(t.channels) + " rotation channel" + (t.channels == 1 ? "" : "s") +
+       ", keys " + std::to_string(t.keys_in) + " -> " + std::to_string(t.keys_out) + ", " +
+       std::to_string(t.flips_fixed) + " flips fixed, " + std::to_string(t.normalized) +
+       " normalized, max " + format("%.5f", t.max_angle_deg) + " deg, " +
+       format("%.4f", t.max_object_mm) + " mm\n";
+  if (!r.animations.empty() && t.channels > 0)
+    s += "(* = skin joint; errors vs. the source as a glTF player plays it, shell " +
+         format("%g", r.options.shell_mm) + " mm)\n";
+  return s;
+}
+
+}  // namespace rotclean
