@@ -28,6 +28,7 @@ rotclean_require(glm libglm-dev)
 rotclean_require(nlohmann_json nlohmann-json3-dev)
 rotclean_require(CLI11 libcli11-dev)
 rotclean_require(meshoptimizer libmeshoptimizer-dev)
+rotclean_require(Eigen3 libeigen3-dev NO_MODULE)
 find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h)
 if(NOT TINYGLTF_INCLUDE_DIR)
   message(FATAL_ERROR "rotclean needs tinygltf: install the Debian package 'libtinygltf-dev' "
@@ -61,6 +62,9 @@ target_include_directories(rotclean
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${TINYGLTF_INCLUDE_DIR})
 target_link_libraries(rotclean PUBLIC glm::glm PRIVATE nlohmann_json::nlohmann_json
                       meshoptimizer::meshoptimizer)
+# Eigen (header-only) is used inside the library only (diff's SVG: PCA of a vertex path); the
+# BUILD_INTERFACE wrapper keeps it out of the exported package.
+target_link_libraries(rotclean PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
 target_compile_options(rotclean PRIVATE ${ROTCLEAN_WARNINGS})
 set_target_properties(rotclean PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

@@ -1,0 +1,718 @@
+// `rotclean diff`: the comparisons (see diff.hpp). Each comparison is a reference and a candidate
+// per rotation channel; both are evaluated at every time of metric.hpp's dense grid and the
+// errors at that time come from rotclean::measure on a one-instant copy of the animation (every
+// track reduced to its value at that time). That keeps the metric and the forward kinematics in
+// metric.cpp / skeleton.cpp only, and lets a candidate be any curve (squad is not a glTF
+// interpolation) without approximating it by a dense track.
+#include "rotclean/diff.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <type_traits>
+
+#include "rotclean/error.hpp"
+#include "rotclean/metric.hpp"
+#include "rotclean/quat.hpp"
+#include "rotclean/sample.hpp"
+#include "rotclean/skeleton.hpp"
+#include "rotclean/squad.hpp"
+
+namespace rotclean {
+
+const char* to_string(DiffMode mode) {
+  switch (mode) {
+    case DiffMode::Slerp:
+      return "slerp";
+    case DiffMode::Nlerp:
+      return "nlerp";
+    case DiffMode::Step:
+      return "step";
+    case DiffMode::Squad:
+      return "squad";
+  }
+  return "?";
+}
+
+std::vector<DiffMode> parse_diff_modes(std::string_view list) {
+  std::vector<DiffMode> modes;
+  std::size_t pos = 0;
+  while (pos <= list.size()) {
+    const std::size_t comma = std::min(list.find(',', pos), list.size());
+    const std::string_view word = list.substr(pos, comma - pos);
+    DiffMode mode;
+    if (word == "slerp")
+      mode = DiffMode::Slerp;
+    else if (word == "nlerp")
+      mode = DiffMode::Nlerp;
+    else if (word == "step")
+      mode = DiffMode::Step;
+    else if (word == "squad")
+      mode = DiffMode::Squad;
+    else
+      throw UsageError("unknown mode '" + std::string(word) +
+                       "' (modes: slerp, nlerp, step, squad)");
+    if (std::find(modes.begin(), modes.end(), mode) == modes.end()) modes.push_back(mode);
+    pos = comma + 1;
+  }
+  return modes;
+}
+
+namespace {
+
+// A candidate rotation: a track (its keys join the grid) played with `blend` when LINEAR, or a
+// squad curve through the same keys.
+struct Candidate {
+  RotationTrack track;
+  Blend blend = Blend::Slerp;
+  std::optional<SquadCurve> squad;
+  glm::quat at(float t) const { return squad ? sample(*squad, t) : sample(track, t, blend); }
+};
+
+// The track as a player sees it: LINEAR / STEP keys normalized (sign classes kept, so the turn
+// direction is the source's); CUBICSPLINE exactly as stored (its result is normalized anyway).
+RotationTrack as_played(const RotationTrack& track) {
+  RotationTrack t = track;
+  if (t.interpolation != Interpolation::CubicSpline) normalize_keys(t.values);
+  return t;
+}
+
+// The key values alone, to be played with `interpolation`.
+RotationTrack keys_only(const RotationTrack& ref, Interpolation interpolation) {
+  RotationTrack t;
+  t.interpolation = interpolation;
+  t.times = ref.times;
+  t.values = ref.values;
+  if (ref.interpolation == Interpolation::CubicSpline) normalize_keys(t.values);
+  return t;
+}
+
+Candidate make_candidate(const RotationTrack& ref, DiffMode mode,
+                         const std::vector<float>* rate_grid) {
+  Candidate c;
+  if (!rate_grid) {  // the same keys, played with the mode
+    switch (mode) {
+      case DiffMode::Slerp:
+        c.track = keys_only(ref, Interpolation::Linear);
+        break;
+      case DiffMode::Nlerp:
+        c.track = keys_only(ref, Interpolation::Linear);
+        c.blend = Blend::Nlerp;
+        break;
+      case DiffMode::Step:
+        c.track = keys_only(ref, Interpolation::Step);
+        break;
+      case DiffMode::Squad:
+        c.track = keys_only(ref, Interpolation::Linear);
+        c.squad = make_squad(c.track.times, c.track.values);
+        break;
+    }
+    return c;
+  }
+  // Resampled on the grid: LINEAR source keys blended with the mode (step bakes the slerp
+  // values and holds them), other interpolations with their own; then played as glTF would.
+  const std::vector<float>& grid = *rate_grid;
+  switch (mode) {
+    case DiffMode::Slerp:
+      c.track = resample(ref, grid, Blend::Slerp);
+      break;
+    case DiffMode::Nlerp:
+      c.track = resample(ref, grid, Blend::Nlerp);
+      break;
+    case DiffMode::Step:
+      c.track = resample(ref, grid, Blend::Slerp);
+      c.track.interpolation = Interpolation::Step;
+      break;
+    case DiffMode::Squad: {
+      if (ref.interpolation != Interpolation::Linear) {
+        c.track = resample(ref, grid, Blend::Slerp);
+        break;
+      }
+      const SquadCurve curve = make_squad(ref.times, ref.values);
+      c.track.interpolation = Interpolation::Linear;
+      c.track.times = grid;
+      c.track.values.reserve(grid.size());
+      for (float t : grid) c.track.values.push_back(sample(curve, t));
+      normalize_keys(c.track.values);
+      make_continuous(c.track.values);
+      break;
+    }
+  }
+  return c;
+}
+
+// A constant track (a channel missing in B: its node stays at rest).
+Candidate constant_candidate(const glm::quat& q, float time) {
+  Candidate c;
+  c.track.interpolation = Interpolation::Linear;
+  c.track.times = {time};
+  c.track.values = {q};
+  return c;
+}
+
+std::string node_label(const Document& doc, int node) {
+  if (node >= 0 && node < int(doc.nodes.size()) && !doc.nodes[node].name.empty())
+    return doc.nodes[node].name;
+  return "#" + std::to_string(node);
+}
+
+std::string animation_label(const Animation& anim, int index) {
+  return anim.name.empty() ? "#" + std::to_string(index) : "'" + anim.name + "'";
+}
+
+// The animation reduced to one instant: every track holds one key, its value at that time.
+class Instant {
+ public:
+  Instant(const Animation& anim) : source_(anim) {
+    anim_.name = anim.name;
+    anim_.channels = anim.channels;
+    for (const RotationChannel& r : anim.rotations) {
+      RotationChannel c;
+      c.channel = r.channel;
+      c.node = r.node;
+      c.sampler = r.sampler;
+      c.source_interpolation = Interpolation::Linear;
+      c.source_keys = 1;
+      c.track = one_key();
+      anim_.rotations.push_back(std::move(c));
+    }
+    for (const Vec3Channel& v : anim.translations) anim_.translations.push_back(one_key3(v));
+    for (const Vec3Channel& v : anim.scales) anim_.scales.push_back(one_key3(v));
+    ref_.assign(anim.rotations.size(), one_key());
+    cand_.assign(anim.rotations.size(), one_key());
+    for (std::size_t i = 0; i < ref_.size(); ++i) {
+      ref_ptr_.push_back(&ref_[i]);
+      cand_ptr_.push_back(&cand_[i]);
+    }
+  }
+
+  // Sets every track to its value at t: the reference and candidate rotations given.
+  void set(float t, std::span<const RotationTrack* const> ref,
+           std::span<const Candidate* const> cand) {
+    anim_.start = anim_.end = t;
+    for (std::size_t i = 0; i < ref_.size(); ++i) {
+      ref_[i].times[0] = cand_[i].times[0] = t;
+      ref_[i].values[0] = sample(*ref[i], t, Blend::Slerp);
+      cand_[i].values[0] = cand[i]->at(t);
+      anim_.rotations[i].track.times[0] = t;
+      anim_.rotations[i].track.values[0] = ref_[i].values[0];
+    }
+    for (std::size_t i = 0; i < anim_.translations.size(); ++i) {
+      anim_.translations[i].track.times[0] = t;
+      anim_.translations[i].track.values[0] = sample(source_.translations[i].track, t);
+    }
+    for (std::size_t i = 0; i < anim_.scales.size(); ++i) {
+      anim_.scales[i].track.times[0] = t;
+      anim_.scales[i].track.values[0] = sample(source_.scales[i].track, t);
+    }
+  }
+
+  const Animation& anim() const { return anim_; }
+  std::span<const RotationTrack* const> ref() const { return ref_ptr_; }
+  std::span<const RotationTrack* const> cand() const { return cand_ptr_; }
+
+ private:
+  static RotationTrack one_key() {
+    RotationTrack t;
+    t.interpolation = Interpolation::Linear;
+    t.times = {0.0f};
+    t.values = {glm::quat(1.0f, 0.0f, 0.0f, 0.0f)};
+    return t;
+  }
+  static Vec3Channel one_key3(const Vec3Channel& v) {
+    Vec3Channel c;
+    c.channel = v.channel;
+    c.node = v.node;
+    c.track.interpolation = Interpolation::Linear;
+    c.track.times = {0.0f};
+    c.track.values = {glm::vec3(0.0f)};
+    return c;
+  }
+
+  const Animation& source_;
+  Animation anim_;
+  std::vector<RotationTrack> ref_, cand_;
+  std::vector<const RotationTrack*> ref_ptr_, cand_ptr_;
+};
+
+struct Comparison {
+  const Animation* anim = nullptr;  // hierarchy motion (translations, scales) and time range
+  std::vector<const RotationTrack*> ref;
+  std::vector<const Candidate*> cand;
+};
+
+// Evaluates one comparison on the dense grid. `channels` arrives with its identity fields set.
+ModeDiff evaluate(const Skeleton& skeleton, const Comparison& cmp, std::string mode,
+                  std::vector<ChannelDiff> channels, const DiffOptions& options) {
+  ModeDiff md;
+  md.mode = std::move(mode);
+  MeasureOptions grid_options;
+  grid_options.shell_mm = options.shell_mm;
+  grid_options.subdivisions = options.subdivisions;
+  std::vector<const RotationTrack*> cand_keys;
+  for (const Candidate* c : cmp.cand) cand_keys.push_back(&c->track);
+  const std::vector<float> grid = dense_grid(*cmp.anim, cmp.ref, cand_keys, grid_options);
+
+  MeasureOptions instant_options;
+  instant_options.shell_mm = options.shell_mm;
+  instant_options.subdivisions = 0;
+  Instant instant(*cmp.anim);
+  std::vector<double> sum_angle(channels.size(), 0.0);
+  for (ChannelDiff& ch : channels) {
+    if (options.keep_series) {
+      ch.angle_deg.reserve(grid.size());
+      ch.object_mm.reserve(grid.size());
+    }
+  }
+  for (float t : grid) {
+    instant.set(t, cmp.ref, cmp.cand);
+    const std::vector<NodeError> errors =
+        measure(skeleton, instant.anim(), instant.ref(), instant.cand(), instant_options);
+    for (std::size_t i = 0; i < channels.size(); ++i) {
+      ChannelDiff& ch = channels[i];
+      const NodeError& e = errors.at(std::size_t(ch.node));
+      sum_angle[i] += e.max_angle_deg;
+      if (e.max_object_mm > ch.max_object_mm) {
+        ch.max_object_mm = e.max_object_mm;
+        ch.worst_time = t;
+      }
+      if (e.max_angle_deg > ch.max_angle_deg) {
+        ch.max_angle_deg = e.max_angle_deg;
+        if (ch.max_object_mm == 0.0) ch.worst_time = t;
+      }
+      if (options.keep_series) {
+        ch.angle_deg.push_back(float(e.max_angle_deg));
+        ch.object_mm.push_back(float(e.max_object_mm));
+      }
+    }
+  }
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    ChannelDiff& ch = channels[i];
+    ch.mean_angle_deg = grid.empty() ? 0.0 : sum_angle[i] / double(grid.size());
+    md.max_angle_deg = std::max(md.max_angle_deg, ch.max_angle_deg);
+    if (md.worst < 0 || ch.max_object_mm > channels[md.worst].max_object_mm ||
+        (ch.max_object_mm == channels[md.worst].max_object_mm &&
+         ch.max_angle_deg > channels[md.worst].max_angle_deg))
+      md.worst = int(i);
+  }
+  if (md.worst >= 0) md.max_object_mm = channels[md.worst].max_object_mm;
+  if (options.keep_series) md.times = grid;
+  md.channels = std::move(channels);
+  return md;
+}
+
+// The six virtual vertex directions of a node, as the metric places them: along its model-space
+// axes at the shell distance (the node's accumulated scale divided out).
+std::array<glm::dvec3, 6> vertices(const glm::dmat4& world, double shell_m) {
+  std::array<glm::dvec3, 6> v;
+  const glm::dvec3 origin(world[3]);
+  for (int axis = 0; axis < 3; ++axis) {
+    glm::dvec3 dir(world[axis]);
+    const double len = glm::length(dir);
+    dir = len > 0.0 ? dir / len : glm::dvec3(0.0);
+    v[2 * axis] = origin + shell_m * dir;
+    v[2 * axis + 1] = origin - shell_m * dir;
+  }
+  return v;
+}
+
+// The worst joint's virtual vertex path under the reference and every comparison, on the grid
+// of the worst comparison. Of the six vertices, the one the comparisons move most.
+VertexPath vertex_path(const Skeleton& skeleton, const Animation& anim,
+                       const std::vector<const RotationTrack*>& ref,
+                       const std::vector<std::vector<const Candidate*>>& cands, int node,
+                       const std::vector<float>& times, double shell_mm) {
+  Instant instant(anim);
+  Pose pose = rest_pose(skeleton);
+  std::vector<glm::dmat4> world;
+  const double shell_m = shell_mm / 1000.0;
+  std::vector<std::array<glm::dvec3, 6>> ref_v;
+  std::vector<std::vector<std::array<glm::dvec3, 6>>> cand_v(cands.size());
+  for (float t : times) {
+    for (std::size_t m = 0; m < cands.size(); ++m) {
+      instant.set(t, ref, cands[m]);
+      if (m == 0) {
+        pose_at(skeleton, instant.anim(), instant.ref(), t, Blend::Slerp, pose);
+        world_matrices(skeleton, pose, world);
+        ref_v.push_back(vertices(world[std::size_t(node)], shell_m));
+      }
+      pose_at(skeleton, instant.anim(), instant.cand(), t, Blend::Slerp, pose);
+      world_matrices(skeleton, pose, world);
+      cand_v[m].push_back(vertices(world[std::size_t(node)], shell_m));
+    }
+  }
+  int best = 0;
+  double best_d = -1.0;
+  for (int k = 0; k < 6; ++k) {
+    for (const auto& cv : cand_v)
+      for (std::size_t i = 0; i < times.size(); ++i) {
+        const double d = glm::length(cv[i][k] - ref_v[i][k]);
+        if (d > best_d) best_d = d, best = k;
+      }
+  }
+  VertexPath path;
+  path.times = times;
+  for (const auto& r : ref_v) path.reference.push_back(r[best]);
+  for (const auto& cv : cand_v) {
+    path.modes.emplace_back();
+    for (const auto& c : cv) path.modes.back().push_back(c[best]);
+  }
+  return path;
+}
+
+void fill_totals(DiffResult& r) {
+  r.totals.assign(r.modes.size(), {});
+  for (std::size_t m = 0; m < r.modes.size(); ++m) {
+    DiffTotals& tot = r.totals[m];
+    tot.mode = r.modes[m];
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t a = 0; a < r.animations.size(); ++a) {
+      const ModeDiff& md = r.animations[a].modes[m];
+      for (const ChannelDiff& ch : md.channels) sum += ch.mean_angle_deg, ++n;
+      tot.max_angle_deg = std::max(tot.max_angle_deg, md.max_angle_deg);
+      if (md.worst < 0) continue;
+      const ChannelDiff& w = md.channels[md.worst];
+      const ChannelDiff* cur =
+          tot.worst_animation < 0
+              ? nullptr
+              : &r.animations[tot.worst_animation].modes[m].channels[tot.worst_channel];
+      if (!cur || w.max_object_mm > cur->max_object_mm ||
+          (w.max_object_mm == cur->max_object_mm && w.max_angle_deg > cur->max_angle_deg)) {
+        tot.worst_animation = int(a);
+        tot.worst_channel = md.worst;
+        tot.max_object_mm = w.max_object_mm;
+      }
+    }
+    tot.mean_angle_deg = n ? sum / double(n) : 0.0;
+  }
+}
+
+// The comparison whose worst joint is the worst of all (by mm, then by angle).
+int worst_mode(const DiffResult& r) {
+  int best = -1;
+  for (std::size_t m = 0; m < r.totals.size(); ++m) {
+    const DiffTotals& t = r.totals[m];
+    if (t.worst_animation < 0) continue;
+    if (best < 0 || t.max_object_mm > r.totals[best].max_object_mm ||
+        (t.max_object_mm == r.totals[best].max_object_mm &&
+         t.max_angle_deg > r.totals[best].max_angle_deg))
+      best = int(m);
+  }
+  return best;
+}
+
+ChannelDiff channel_identity(const Document& doc, const Animation& anim, std::size_t i) {
+  const RotationChannel& rc = anim.rotations[i];
+  ChannelDiff ch;
+  ch.rotation = int(i);
+  ch.channel = rc.channel;
+  ch.node = rc.node;
+  ch.node_name = node_label(doc, rc.node);
+  ch.is_joint = rc.node >= 0 && rc.node < int(doc.nodes.size()) && doc.nodes[rc.node].is_joint;
+  ch.interpolation_ref = rc.track.interpolation;
+  ch.keys_ref = rc.track.times.size();
+  return ch;
+}
+
+void validate(const DiffOptions& options) {
+  if (!(options.shell_mm > 0.0) || !std::isfinite(options.shell_mm))
+    throw UsageError("the shell distance must be a positive number of millimetres");
+  if (options.rate_hz && (!(*options.rate_hz > 0.0) || !std::isfinite(*options.rate_hz)))
+    throw UsageError("the rate must be a positive number of Hz");
+  if (options.subdivisions < 0) throw UsageError("subdivisions must be >= 0");
+}
+
+}  // namespace
+
+DiffResult diff_modes(const Document& doc, const DiffOptions& options) {
+  validate(options);
+  if (options.modes.empty()) throw UsageError("diff: no modes to compare");
+  DiffResult r;
+  r.file_a = doc.path.string();
+  r.rate_hz = options.rate_hz;
+  r.shell_mm = options.shell_mm;
+  r.warnings = doc.warnings;
+  for (DiffMode m : options.modes) r.modes.push_back(to_string(m));
+  const Skeleton skeleton = make_skeleton(doc);
+
+  // Per animation: the reference tracks as played, then each mode's candidates.
+  auto build = [&](const Animation& anim, std::vector<RotationTrack>& refs,
+                   std::vector<std::vector<Candidate>>& cands) {
+    refs.clear();
+    for (const RotationChannel& rc : anim.rotations) refs.push_back(as_played(rc.track));
+    std::optional<std::vector<float>> grid;
+    if (options.rate_hz) grid = uniform_grid(anim.start, anim.end, *options.rate_hz);
+    cands.assign(options.modes.size(), {});
+    for (std::size_t m = 0; m < options.modes.size(); ++m)
+      for (const RotationTrack& ref : refs)
+        cands[m].push_back(make_candidate(ref, options.modes[m], grid ? &*grid : nullptr));
+  };
+  auto pointers = [](const auto& v) {
+    std::vector<const std::remove_cvref_t<decltype(v[0])>*> p;
+    for (const auto& x : v) p.push_back(&x);
+    return p;
+  };
+
+  for (std::size_t a = 0; a < doc.animations.size(); ++a) {
+    const Animation& anim = doc.animations[a];
+    AnimationDiff ad;
+    ad.index = int(a);
+    ad.name = anim.name;
+    ad.start = anim.start;
+    ad.end = anim.end;
+    std::vector<RotationTrack> refs;
+    std::vector<std::vector<Candidate>> cands;
+    build(anim, refs, cands);
+    for (std::size_t m = 0; m < options.modes.size(); ++m) {
+      std::vector<ChannelDiff> channels;
+      for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
+        channels.push_back(channel_identity(doc, anim, i));
+        channels.back().interpolation_cand = cands[m][i].track.interpolation;
+        channels.back().keys_cand = cands[m][i].track.times.size();
+      }
+      Comparison cmp{&anim, pointers(refs), pointers(cands[m])};
+      ad.modes.push_back(evaluate(skeleton, cmp, r.modes[m], std::move(channels), options));
+    }
+    r.animations.push_back(std::move(ad));
+  }
+  fill_totals(r);
+
+  const int wm = worst_mode(r);
+  if (options.keep_path && wm >= 0) {
+    const DiffTotals& t = r.totals[wm];
+    const Animation& anim = doc.animations[std::size_t(r.animations[t.worst_animation].index)];
+    std::vector<RotationTrack> refs;
+    std::vector<std::vector<Candidate>> cands;
+    build(anim, refs, cands);
+    std::vector<std::vector<const Candidate*>> cp;
+    for (const auto& c : cands) cp.push_back(pointers(c));
+    MeasureOptions go;
+    go.subdivisions = std::max(options.subdivisions, 4);
+    std::vector<const RotationTrack*> keys;
+    for (const Candidate& c : cands[wm]) keys.push_back(&c.track);
+    const std::vector<float> times = dense_grid(anim, pointers(refs), keys, go);
+    const ChannelDiff& ch = r.animations[t.worst_animation].modes[wm].channels[t.worst_channel];
+    r.path = vertex_path(skeleton, anim, pointers(refs), cp, ch.node, times, options.shell_mm);
+    r.path->animation = t.worst_animation;
+    r.path->channel = t.worst_channel;
+    r.path->node_name = ch.node_name;
+  }
+  return r;
+}
+
+namespace {
+
+// Index of the element of `b` whose name matches `name` (non-empty and unique in both), else -1.
+template <typename Named>
+int match_by_name(const std::string& name, const std::vector<Named>& b,
+                  const std::function<const std::string&(const Named&)>& get) {
+  if (name.empty()) return -1;
+  int found = -1;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (get(b[i]) == name) {
+      if (found >= 0) return -1;  // ambiguous
+      found = int(i);
+    }
+  }
+  return found;
+}
+
+bool same_track(const Vec3Track& x, const Vec3Track& y) {
+  return x.interpolation == y.interpolation && x.times == y.times && x.values == y.values &&
+         x.in_tangents == y.in_tangents && x.out_tangents == y.out_tangents;
+}
+
+std::string fmt_seconds(float s) {
+  std::ostringstream o;
+  o.precision(6);
+  o << s << " s";
+  return o.str();
+}
+
+}  // namespace
+
+DiffResult diff_documents(const Document& a, const Document& b, const DiffOptions& options) {
+  validate(options);
+  DiffResult r;
+  r.two_files = true;
+  r.file_a = a.path.string();
+  r.file_b = b.path.string();
+  r.shell_mm = options.shell_mm;
+  r.modes = {"b"};
+  for (const std::string& w : a.warnings) r.warnings.push_back(r.file_a + ": " + w);
+  for (const std::string& w : b.warnings) r.warnings.push_back(r.file_b + ": " + w);
+  const Skeleton skeleton = make_skeleton(a);
+
+  // Nodes: A's nodes B lacks, and B's extra nodes.
+  // Nodes by name (unique in both files), then the rest by index.
+  std::vector<int> a_to_b(a.nodes.size(), -1);
+  std::vector<bool> b_used(b.nodes.size(), false);
+  const std::function<const std::string&(const Node&)> node_name =
+      [](const Node& x) -> const std::string& { return x.name; };
+  for (std::size_t i = 0; i < a.nodes.size(); ++i) {
+    if (match_by_name(a.nodes[i].name, a.nodes, node_name) != int(i)) continue;
+    const int j = match_by_name(a.nodes[i].name, b.nodes, node_name);
+    if (j >= 0) a_to_b[i] = j, b_used[std::size_t(j)] = true;
+  }
+  for (std::size_t i = 0; i < a.nodes.size() && i < b.nodes.size(); ++i)
+    if (a_to_b[i] < 0 && !b_used[i]) a_to_b[i] = int(i), b_used[i] = true;
+  for (std::size_t i = 0; i < a.nodes.size(); ++i)
+    if (a_to_b[i] < 0) r.structural.push_back("node " + node_label(a, int(i)) + " missing in B");
+  for (std::size_t i = 0; i < b.nodes.size(); ++i)
+    if (!b_used[i]) r.structural.push_back("node " + node_label(b, int(i)) + " only in B");
+
+  // Animations: by name, else by index among those not matched by name.
+  std::vector<int> anim_b(a.animations.size(), -1);
+  std::vector<bool> anim_b_used(b.animations.size(), false);
+  const std::function<const std::string&(const Animation&)> anim_name =
+      [](const Animation& x) -> const std::string& { return x.name; };
+  for (std::size_t i = 0; i < a.animations.size(); ++i) {
+    const int j = match_by_name(a.animations[i].name, b.animations, anim_name);
+    if (j >= 0 && !anim_b_used[std::size_t(j)]) anim_b[i] = j, anim_b_used[std::size_t(j)] = true;
+  }
+  for (std::size_t i = 0; i < a.animations.size(); ++i)
+    if (anim_b[i] < 0 && i < b.animations.size() && !anim_b_used[i])
+      anim_b[i] = int(i), anim_b_used[i] = true;
+  for (std::size_t i = 0; i < b.animations.size(); ++i)
+    if (!anim_b_used[i])
+      r.structural.push_back("animation " + animation_label(b.animations[i], int(i)) +
+                             " only in B (not compared)");
+
+  for (std::size_t ai = 0; ai < a.animations.size(); ++ai) {
+    const Animation& aa = a.animations[ai];
+    const std::string alabel = "animation " + animation_label(aa, int(ai));
+    if (anim_b[ai] < 0) {
+      r.structural.push_back(alabel + " missing in B (not compared)");
+      continue;
+    }
+    const Animation& ba = b.animations[std::size_t(anim_b[ai])];
+    if (aa.name != ba.name)
+      r.structural.push_back(alabel + " matched by index to B's " +
+                             animation_label(ba, anim_b[ai]));
+    if (std::fabs(double(aa.end - aa.start) - double(ba.end - ba.start)) > 1e-6 ||
+        aa.start != ba.start)
+      r.structural.push_back(alabel + ": time range " + fmt_seconds(aa.start) + " to " +
+                             fmt_seconds(aa.end) + " in A, " + fmt_seconds(ba.start) + " to " +
+                             fmt_seconds(ba.end) + " in B");
+
+    // Rotation channels of B by node.
+    std::map<int, std::size_t> b_rot_by_node;
+    for (std::size_t j = 0; j < ba.rotations.size(); ++j) b_rot_by_node[ba.rotations[j].node] = j;
+    std::vector<bool> b_rot_used(ba.rotations.size(), false);
+
+    std::vector<RotationTrack> refs, b_tracks;
+    std::vector<Candidate> cands;
+    std::vector<ChannelDiff> channels;
+    refs.reserve(aa.rotations.size());
+    cands.reserve(aa.rotations.size());
+    for (std::size_t i = 0; i < aa.rotations.size(); ++i) {
+      const RotationChannel& rc = aa.rotations[i];
+      refs.push_back(as_played(rc.track));
+      ChannelDiff ch = channel_identity(a, aa, i);
+      const int nb = rc.node >= 0 ? a_to_b[std::size_t(rc.node)] : -1;
+      auto it = nb >= 0 ? b_rot_by_node.find(nb) : b_rot_by_node.end();
+      if (it == b_rot_by_node.end() && nb < 0 && i < ba.rotations.size() && !b_rot_used[i]) {
+        it = b_rot_by_node.find(ba.rotations[i].node);  // node unmatched: fall back to index
+      }
+      if (it != b_rot_by_node.end() && !b_rot_used[it->second]) {
+        const RotationTrack& bt = ba.rotations[it->second].track;
+        b_rot_used[it->second] = true;
+        Candidate c;
+        c.track = as_played(bt);
+        cands.push_back(std::move(c));
+        ch.interpolation_cand = bt.interpolation;
+        ch.keys_cand = bt.times.size();
+        if (bt.interpolation != rc.track.interpolation)
+          r.structural.push_back(alabel + ": rotation of node " + ch.node_name + " is " +
+                                 to_string(rc.track.interpolation) + " in A, " +
+                                 to_string(bt.interpolation) + " in B");
+      } else {
+        // B does not animate this node's rotation: a player holds B's rest rotation.
+        glm::quat rest = rc.node >= 0 ? a.nodes[std::size_t(rc.node)].rotation
+                                      : glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
+        if (nb >= 0) rest = b.nodes[std::size_t(nb)].rotation;
+        cands.push_back(constant_candidate(rest, aa.start));
+        ch.interpolation_cand = Interpolation::Linear;
+        ch.keys_cand = 0;
+        r.structural.push_back(alabel + ": rotation of node " + ch.node_name +
+                               " missing in B (compared with B's rest rotation)");
+      }
+      channels.push_back(std::move(ch));
+    }
+    for (std::size_t j = 0; j < ba.rotations.size(); ++j)
+      if (!b_rot_used[j])
+        r.structural.push_back(alabel + ": rotation of node " +
+                               node_label(b, ba.rotations[j].node) + " only in B (not compared)");
+
+    // Translations and scales: diff measures under A's; say when B's differ.
+    auto compare_vec3 = [&](const std::vector<Vec3Channel>& xa, const std::vector<Vec3Channel>& xb,
+                            const char* what) {
+      for (const Vec3Channel& va : xa) {
+        const int nb = va.node >= 0 ? a_to_b[std::size_t(va.node)] : -1;
+        const Vec3Channel* vb = nullptr;
+        for (const Vec3Channel& c : xb)
+          if (c.node == nb) vb = &c;
+        if (!vb)
+          r.structural.push_back(alabel + ": " + what + " of node " + node_label(a, va.node) +
+                                 " missing in B (diff measures under A's)");
+        else if (!same_track(va.track, vb->track))
+          r.structural.push_back(alabel + ": " + what + " of node " + node_label(a, va.node) +
+                                 " differs in B (diff measures under A's)");
+      }
+      for (const Vec3Channel& vb : xb) {
+        bool found = false;
+        for (const Vec3Channel& va : xa)
+          if (va.node >= 0 && a_to_b[std::size_t(va.node)] == vb.node) found = true;
+        if (!found)
+          r.structural.push_back(alabel + ": " + what + " of node " + node_label(b, vb.node) +
+                                 " only in B (diff measures under A's)");
+      }
+    };
+    compare_vec3(aa.translations, ba.translations, "translation");
+    compare_vec3(aa.scales, ba.scales, "scale");
+
+    // Measure over both files' time ranges.
+    Animation range = aa;
+    range.start = std::min(aa.start, ba.start);
+    range.end = std::max(aa.end, ba.end);
+    std::vector<const RotationTrack*> rp;
+    std::vector<const Candidate*> cp;
+    for (const RotationTrack& t : refs) rp.push_back(&t);
+    for (const Candidate& c : cands) cp.push_back(&c);
+    AnimationDiff ad;
+    ad.index = int(ai);
+    ad.index_b = anim_b[ai];
+    ad.name = aa.name;
+    ad.start = range.start;
+    ad.end = range.end;
+    ad.modes.push_back(evaluate(skeleton, Comparison{&range, rp, cp}, "b", channels, options));
+    if (options.keep_path && ad.modes[0].worst >= 0) {
+      // Kept for the animation with the worst joint; replaced when a worse one comes.
+      const ChannelDiff& w = ad.modes[0].channels[ad.modes[0].worst];
+      const ChannelDiff* cur =
+          r.path ? &r.animations[r.path->animation].modes[0].channels[r.path->channel] : nullptr;
+      if (!cur || w.max_object_mm > cur->max_object_mm ||
+          (w.max_object_mm == cur->max_object_mm && w.max_angle_deg > cur->max_angle_deg)) {
+        MeasureOptions go;
+        go.subdivisions = std::max(options.subdivisions, 4);
+        std::vector<const RotationTrack*> keys;
+        for (const Candidate& c : cands) keys.push_back(&c.track);
+        const std::vector<float> times = dense_grid(range, rp, keys, go);
+        r.path = vertex_path(skeleton, range, rp, {cp}, w.node, times, options.shell_mm);
+        r.path->animation = int(r.animations.size());
+        r.path->channel = ad.modes[0].worst;
+        r.path->node_name = w.node_name;
+      }
+    }
+    r.animations.push_back(std::move(ad));
+  }
+  fill_totals(r);
+  return r;
+}
+
+}  // namespace rotclean

@@ -1,0 +1,356 @@
+// SVG rendering of a diff (see diff_svg.hpp). Layout, 1200 x ~1000 px: a title and legend on
+// top; on the left one error-over-time panel per worst joint; on the right the worst joint's
+// virtual vertex path and the per-comparison totals. Long series are thinned to a min / max pair
+// per pixel column, so peaks survive and the file stays small.
+#include "rotclean/diff_svg.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace rotclean {
+
+namespace {
+
+const char* mode_color(const std::string& mode) {
+  if (mode == "slerp") return "#1f77b4";
+  if (mode == "nlerp") return "#ff7f0e";
+  if (mode == "step") return "#2ca02c";
+  if (mode == "squad") return "#9467bd";
+  return "#d62728";  // file B
+}
+constexpr const char* kReferenceColor = "#b0b0b0";
+
+std::string esc(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&':
+        o += "&amp;";
+        break;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      default:
+        o += c;
+    }
+  }
+  return o;
+}
+
+std::string num(double v, int decimals = 1) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+std::string general(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+// A "nice" tick step (1, 2 or 5 times a power of ten) giving about `count` ticks over `range`.
+double nice_step(double range, int count) {
+  if (!(range > 0.0)) return 1.0;
+  const double raw = range / count;
+  const double p = std::pow(10.0, std::floor(std::log10(raw)));
+  const double f = raw / p;
+  return (f < 1.5 ? 1.0 : f < 3.5 ? 2.0 : f < 7.5 ? 5.0 : 10.0) * p;
+}
+
+struct Box {
+  double x, y, w, h;  // pixels
+};
+
+// Maps data (x in [x0, x1], y in [y0, y1]) into a box, y up.
+struct Axes {
+  Box box;
+  double x0, x1, y0, y1;
+  double px(double x) const { return box.x + (x - x0) / (x1 - x0) * box.w; }
+  double py(double y) const { return box.y + box.h - (y - y0) / (y1 - y0) * box.h; }
+};
+
+void axes_frame(std::ostringstream& o, const Axes& a, const std::string& xlabel,
+                const std::string& ylabel, bool y_from_zero) {
+  o << "<rect x='" << num(a.box.x) << "' y='" << num(a.box.y) << "' width='" << num(a.box.w)
+    << "' height='" << num(a.box.h) << "' fill='#fcfcfc' stroke='#888' stroke-width='1'/>\n";
+  const double xs = nice_step(a.x1 - a.x0, 6);
+  for (double x = std::ceil(a.x0 / xs - 1e-9) * xs; x <= a.x1 + 1e-9 * xs; x += xs) {
+    const double X = a.px(x);
+    o << "<line x1='" << num(X) << "' y1='" << num(a.box.y) << "' x2='" << num(X) << "' y2='"
+      << num(a.box.y + a.box.h) << "' stroke='#e4e4e4'/>"
+      << "<text x='" << num(X) << "' y='" << num(a.box.y + a.box.h + 13)
+      << "' text-anchor='middle' font-size='11'>" << general(std::fabs(x) < 1e-12 ? 0 : x)
+      << "</text>\n";
+  }
+  const double ys = nice_step(a.y1 - a.y0, 4);
+  for (double y = (y_from_zero ? 0.0 : std::ceil(a.y0 / ys - 1e-9) * ys); y <= a.y1 + 1e-9 * ys;
+       y += ys) {
+    const double Y = a.py(y);
+    o << "<line x1='" << num(a.box.x) << "' y1='" << num(Y) << "' x2='" << num(a.box.x + a.box.w)
+      << "' y2='" << num(Y) << "' stroke='#e4e4e4'/>"
+      << "<text x='" << num(a.box.x - 4) << "' y='" << num(Y + 4)
+      << "' text-anchor='end' font-size='11'>" << general(std::fabs(y) < 1e-12 ? 0 : y)
+      << "</text>\n";
+  }
+  o << "<text x='" << num(a.box.x + a.box.w / 2) << "' y='" << num(a.box.y + a.box.h + 27)
+    << "' text-anchor='middle' font-size='11' fill='#444'>" << esc(xlabel) << "</text>\n";
+  const double lx = a.box.x - 38, ly = a.box.y + a.box.h / 2;
+  o << "<text x='" << num(lx) << "' y='" << num(ly) << "' text-anchor='middle' font-size='11' "
+    << "fill='#444' transform='rotate(-90 " << num(lx) << " " << num(ly) << ")'>" << esc(ylabel)
+    << "</text>\n";
+}
+
+// A polyline of (x, y) data, thinned to a min / max pair per pixel column.
+void series_line(std::ostringstream& o, const Axes& a, const std::vector<float>& xs,
+                 const std::vector<float>& ys, const char* color, double width) {
+  const std::size_t n = std::min(xs.size(), ys.size());
+  if (n == 0) return;
+  o << "<polyline fill='none' stroke='" << color << "' stroke-width='" << num(width)
+    << "' stroke-linejoin='round' points='";
+  std::size_t i = 0;
+  while (i < n) {
+    const int col = int(std::floor(a.px(xs[i])));
+    std::size_t j = i, lo = i, hi = i;
+    while (j < n && int(std::floor(a.px(xs[j]))) == col) {
+      if (ys[j] < ys[lo]) lo = j;
+      if (ys[j] > ys[hi]) hi = j;
+      ++j;
+    }
+    const std::size_t first = std::min(lo, hi), second = std::max(lo, hi);
+    o << num(a.px(xs[first])) << ',' << num(a.py(ys[first])) << ' ';
+    if (second != first) o << num(a.px(xs[second])) << ',' << num(a.py(ys[second])) << ' ';
+    i = j;
+  }
+  o << "'/>\n";
+}
+
+struct Ranked {
+  std::size_t animation, channel;
+  double mm, deg;
+  std::size_t mode;  // the comparison with the largest mm
+};
+
+std::vector<Ranked> rank_joints(const DiffResult& r) {
+  std::vector<Ranked> rows;
+  for (std::size_t a = 0; a < r.animations.size(); ++a) {
+    const AnimationDiff& ad = r.animations[a];
+    if (ad.modes.empty()) continue;
+    for (std::size_t c = 0; c < ad.modes[0].channels.size(); ++c) {
+      Ranked row{a, c, -1.0, 0.0, 0};
+      for (std::size_t m = 0; m < ad.modes.size(); ++m) {
+        const ChannelDiff& ch = ad.modes[m].channels[c];
+        if (ch.max_object_mm > row.mm) row.mm = ch.max_object_mm, row.mode = m;
+        row.deg = std::max(row.deg, ch.max_angle_deg);
+      }
+      rows.push_back(row);
+    }
+  }
+  std::stable_sort(rows.begin(), rows.end(), [](const Ranked& x, const Ranked& y) {
+    return x.mm != y.mm ? x.mm > y.mm : x.deg > y.deg;
+  });
+  return rows;
+}
+
+std::string anim_label(const AnimationDiff& a) {
+  return a.name.empty() ? "animation #" + std::to_string(a.index) : a.name;
+}
+
+void error_panel(std::ostringstream& o, const DiffResult& r, const Ranked& row, int rank,
+                 const Box& box) {
+  const AnimationDiff& ad = r.animations[row.animation];
+  double ymax = 0.0;
+  for (const ModeDiff& md : ad.modes) ymax = std::max(ymax, md.channels[row.channel].max_object_mm);
+  const double step = nice_step(ymax > 0 ? ymax : 1.0, 4);
+  ymax = ymax > 0 ? std::ceil(ymax * 1.05 / step) * step : 1.0;
+  Axes a{box, double(ad.start), double(ad.end > ad.start ? ad.end : ad.start + 1.0f), 0.0, ymax};
+  const ChannelDiff& worst = ad.modes[row.mode].channels[row.channel];
+  o << "<text x='" << num(box.x) << "' y='" << num(box.y - 6) << "' font-size='13'>"
+    << "<tspan font-weight='bold'>" << rank << ". " << esc(worst.node_name) << "</tspan>"
+    << "<tspan fill='#555'> (" << esc(anim_label(ad)) << "): max " << num(row.mm, 2) << " mm, "
+    << num(row.deg, 2) << "\u00b0</tspan></text>\n";
+  axes_frame(o, a, "time (s)", "error (mm)", true);
+  for (const ModeDiff& md : ad.modes)
+    series_line(o, a, md.times, md.channels[row.channel].object_mm, mode_color(md.mode), 1.5);
+}
+
+void path_panel(std::ostringstream& o, const DiffResult& r, const Box& box) {
+  const VertexPath& p = *r.path;
+  // Points in millimetres; the plane of largest motion from the covariance of all of them.
+  std::vector<Eigen::Vector3d> pts;
+  for (const auto& v : p.reference) pts.emplace_back(v.x * 1e3, v.y * 1e3, v.z * 1e3);
+  for (const auto& m : p.modes)
+    for (const auto& v : m) pts.emplace_back(v.x * 1e3, v.y * 1e3, v.z * 1e3);
+  if (pts.empty()) return;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& q : pts) mean += q;
+  mean /= double(pts.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& q : pts) cov += (q - mean) * (q - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  // Eigenvalues come in increasing order: the last two columns span the plane.
+  const Eigen::Vector3d e1 = eig.eigenvectors().col(2), e2 = eig.eigenvectors().col(1);
+  auto project = [&](const glm::dvec3& v) {
+    const Eigen::Vector3d q = Eigen::Vector3d(v.x, v.y, v.z) * 1e3 - mean;
+    return std::pair<double, double>(q.dot(e1), q.dot(e2));
+  };
+  std::vector<std::pair<double, double>> ref;
+  for (const auto& v : p.reference) ref.push_back(project(v));
+  double xmin = 0, xmax = 0, ymin = 0, ymax = 0, dev = 0.0;
+  for (const auto& [x, y] : ref) {
+    xmin = std::min(xmin, x), xmax = std::max(xmax, x);
+    ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+  }
+  for (const auto& m : p.modes)
+    for (std::size_t i = 0; i < m.size() && i < p.reference.size(); ++i)
+      dev = std::max(dev, glm::length(m[i] - p.reference[i]) * 1e3);
+  double extent = std::max({xmax - xmin, ymax - ymin, 1e-6});
+  // Differences far below the path's size would vanish under its line: magnify them (by a round
+  // factor, said on the picture) to about 4% of the extent.
+  double gain = 1.0;
+  if (dev > 0.0 && dev < 0.04 * extent) {
+    const double want = 0.04 * extent / dev;
+    const double p10 = std::pow(10.0, std::floor(std::log10(want)));
+    gain = want >= 5 * p10 ? 5 * p10 : want >= 2 * p10 ? 2 * p10 : p10;
+  }
+  std::vector<std::vector<std::pair<double, double>>> modes;
+  for (const auto& m : p.modes) {
+    modes.emplace_back();
+    for (std::size_t i = 0; i < m.size() && i < ref.size(); ++i) {
+      const auto q = project(m[i]);
+      const double x = ref[i].first + gain * (q.first - ref[i].first);
+      const double y = ref[i].second + gain * (q.second - ref[i].second);
+      modes.back().emplace_back(x, y);
+      xmin = std::min(xmin, x), xmax = std::max(xmax, x);
+      ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+    }
+  }
+  // Equal scale on both axes, centred, with a margin.
+  extent = std::max({xmax - xmin, ymax - ymin, 1e-6}) * 1.1;
+  const double cx = (xmin + xmax) / 2, cy = (ymin + ymax) / 2;
+  const double aspect = box.h / box.w;
+  Axes a{box, cx - extent / 2, cx + extent / 2, cy - extent * aspect / 2, cy + extent * aspect / 2};
+  if (aspect < 1.0)
+    a = Axes{box, cx - extent / aspect / 2, cx + extent / aspect / 2, cy - extent / 2,
+             cy + extent / 2};
+  const AnimationDiff& ad = r.animations[std::size_t(p.animation)];
+  o << "<text x='" << num(box.x) << "' y='" << num(box.y - 24) << "' font-size='13'>"
+    << "<tspan font-weight='bold'>Virtual vertex path of " << esc(p.node_name) << "</tspan>"
+    << "<tspan fill='#555'> (" << esc(anim_label(ad)) << ")</tspan></text>\n";
+  o << "<text x='" << num(box.x) << "' y='" << num(box.y - 8) << "' font-size='11' fill='#555'>"
+    << "projected on its plane of largest motion"
+    << (gain > 1.0 ? "; differences from the reference \u00d7" + general(gain) : std::string())
+    << "</text>\n";
+  axes_frame(o, a, "principal axis 1 (mm)", "principal axis 2 (mm)", false);
+  auto line = [&](const std::vector<std::pair<double, double>>& pts2, const char* color,
+                  double width, const char* extra) {
+    if (pts2.empty()) return;
+    o << "<polyline fill='none' stroke='" << color << "' stroke-width='" << num(width) << "' "
+      << extra << " stroke-linejoin='round' points='";
+    double lx = 1e300, ly = 1e300;
+    for (const auto& [x, y] : pts2) {
+      const double X = a.px(x), Y = a.py(y);
+      if (std::fabs(X - lx) + std::fabs(Y - ly) < 0.5) continue;  // sub-pixel steps
+      o << num(X) << ',' << num(Y) << ' ';
+      lx = X, ly = Y;
+    }
+    o << "'/>\n";
+  };
+  line(ref, kReferenceColor, 5.0, "stroke-linecap='round'");
+  for (std::size_t m = 0; m < modes.size(); ++m) line(modes[m], mode_color(r.modes[m]), 1.5, "");
+  if (!ref.empty())
+    o << "<circle cx='" << num(a.px(ref[0].first)) << "' cy='" << num(a.py(ref[0].second))
+      << "' r='4' fill='none' stroke='#333'/><text x='" << num(a.px(ref[0].first) + 7) << "' y='"
+      << num(a.py(ref[0].second) + 4)
+      << "' font-size='11' fill='#333'>t = " << general(p.times.empty() ? 0.0 : p.times.front())
+      << " s</text>\n";
+}
+
+}  // namespace
+
+std::string diff_svg(const DiffResult& r, const SvgOptions& options) {
+  const std::vector<Ranked> rows = rank_joints(r);
+  const std::size_t k = std::min(rows.size(), std::size_t(std::max(options.joints, 1)));
+  const double width = 1200, top = 96, panel_h = 110, panel_gap = 50;
+  const double left_h = double(std::max<std::size_t>(k, 1)) * (panel_h + panel_gap);
+  const double right_h = 470 + 40 + 22.0 * double(r.modes.size() + 1);
+  const double height = top + std::max(left_h, right_h) + 10;
+
+  std::ostringstream o;
+  o << "<?xml version='1.0' encoding='UTF-8'?>\n"
+    << "<svg xmlns='http://www.w3.org/2000/svg' width='" << num(width, 0) << "' height='"
+    << num(height, 0) << "' viewBox='0 0 " << num(width, 0) << ' ' << num(height, 0)
+    << "' font-family='DejaVu Sans, Arial, sans-serif'>\n"
+    << "<rect width='100%' height='100%' fill='white'/>\n";
+  std::string title = "rotclean diff: " + r.file_a;
+  if (r.two_files) title += "  vs  " + r.file_b;
+  o << "<text x='20' y='28' font-size='18' font-weight='bold'>" << esc(title) << "</text>\n";
+  std::string sub = "object-space error of each joint's virtual vertices at " +
+                    general(r.shell_mm) + " mm, against the file as a glTF player plays it; ";
+  sub += r.two_files ? std::string("B played as glTF plays it")
+         : r.rate_hz ? "each mode resampled at " + general(*r.rate_hz) + " Hz"
+                     : std::string("each mode plays the same keys");
+  o << "<text x='20' y='48' font-size='12' fill='#444'>" << esc(sub) << "</text>\n";
+
+  // Legend.
+  double lx = 20;
+  const double ly = 72;
+  auto legend = [&](const std::string& label, const char* color, double w) {
+    o << "<line x1='" << num(lx) << "' y1='" << num(ly) << "' x2='" << num(lx + 28) << "' y2='"
+      << num(ly) << "' stroke='" << color << "' stroke-width='" << num(w) << "'/>"
+      << "<text x='" << num(lx + 34) << "' y='" << num(ly + 4) << "' font-size='12'>" << esc(label)
+      << "</text>\n";
+    lx += 44 + 7.5 * double(label.size());
+  };
+  for (const std::string& m : r.modes) legend(r.two_files ? "B" : m, mode_color(m), 2.5);
+  legend("reference (path)", kReferenceColor, 5);
+
+  // Error over time, worst joints first.
+  for (std::size_t i = 0; i < k; ++i)
+    error_panel(o, r, rows[i], int(i + 1),
+                Box{70, top + 20 + double(i) * (panel_h + panel_gap), 560, panel_h});
+  if (rows.empty())
+    o << "<text x='70' y='" << num(top + 40) << "' font-size='13'>no rotation channels</text>\n";
+  if (rows.size() > k)
+    o << "<text x='70' y='" << num(top + double(k) * (panel_h + panel_gap) + 8)
+      << "' font-size='11' fill='#555'>" << rows.size() - k
+      << " more joints below these; see the table or --csv</text>\n";
+
+  // The worst joint's path and the totals.
+  const Box pbox{730, top + 44, 440, 440};
+  if (r.path) path_panel(o, r, pbox);
+  double ty = pbox.y + pbox.h + 50;
+  o << "<text x='" << num(pbox.x - 40) << "' y='" << num(ty) << "' font-size='12' "
+    << "font-weight='bold'>" << (r.two_files ? "" : "mode") << "<tspan x='" << num(pbox.x + 60)
+    << "'>max angle</tspan><tspan x='" << num(pbox.x + 160) << "'>max error</tspan><tspan x='"
+    << num(pbox.x + 260) << "'>worst joint</tspan></text>\n";
+  for (std::size_t m = 0; m < r.totals.size(); ++m) {
+    ty += 22;
+    const DiffTotals& t = r.totals[m];
+    std::string worst = "-";
+    if (t.worst_animation >= 0 && t.max_object_mm > 0.0)
+      worst = r.animations[std::size_t(t.worst_animation)]
+                  .modes[m]
+                  .channels[std::size_t(t.worst_channel)]
+                  .node_name;
+    o << "<text x='" << num(pbox.x - 40) << "' y='" << num(ty) << "' font-size='12'>"
+      << "<tspan fill='" << mode_color(t.mode) << "' font-weight='bold'>"
+      << esc(r.two_files ? "B vs A" : t.mode) << "</tspan><tspan x='" << num(pbox.x + 60) << "'>"
+      << num(t.max_angle_deg, 3) << "\u00b0</tspan><tspan x='" << num(pbox.x + 160) << "'>"
+      << num(t.max_object_mm, 3) << " mm</tspan><tspan x='" << num(pbox.x + 260) << "'>"
+      << esc(worst.size() > 26 ? worst.substr(0, 25) + "~" : worst) << "</tspan></text>\n";
+  }
+  o << "</svg>\n";
+  return o.str();
+}
+
+}  // namespace rotclean
