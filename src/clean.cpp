@@ -143,6 +143,9 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
         rc.track = source;
         if (short_arc) make_continuous(rc.track.values);
       }
+      // Written as float: the report measures exactly what is written (quantized storage is
+      // the compression work's choice, made after cleaning).
+      rc.encoding = Encoding::Float;
       cr.interpolation_out = rc.track.interpolation;
       cr.keys_out = rc.track.times.size();
       ar.channels.push_back(std::move(cr));
