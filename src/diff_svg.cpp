@@ -110,7 +110,7 @@ void axes_frame(std::ostringstream& o, const Axes& a, const std::string& xlabel,
     << "</text>\n";
 }
 
-// A polyline of (x, y) data, thinned to a min / max pair per pixel column.
+// A polyline of (x, y) data, thinned to a min / max pair per two-pixel column.
 void series_line(std::ostringstream& o, const Axes& a, const std::vector<float>& xs,
                  const std::vector<float>& ys, const char* color, double width) {
   const std::size_t n = std::min(xs.size(), ys.size());
@@ -119,9 +119,9 @@ void series_line(std::ostringstream& o, const Axes& a, const std::vector<float>&
     << "' stroke-linejoin='round' points='";
   std::size_t i = 0;
   while (i < n) {
-    const int col = int(std::floor(a.px(xs[i])));
+    const int col = int(std::floor(a.px(xs[i]) / 2.0));
     std::size_t j = i, lo = i, hi = i;
-    while (j < n && int(std::floor(a.px(xs[j]))) == col) {
+    while (j < n && int(std::floor(a.px(xs[j]) / 2.0)) == col) {
       if (ys[j] < ys[lo]) lo = j;
       if (ys[j] > ys[hi]) hi = j;
       ++j;
@@ -267,12 +267,15 @@ void path_panel(std::ostringstream& o, const DiffResult& r, const Box& box) {
   };
   line(ref, kReferenceColor, 5.0, "stroke-linecap='round'");
   for (std::size_t m = 0; m < modes.size(); ++m) line(modes[m], mode_color(r.modes[m]), 1.5, "");
-  if (!ref.empty())
-    o << "<circle cx='" << num(a.px(ref[0].first)) << "' cy='" << num(a.py(ref[0].second))
-      << "' r='4' fill='none' stroke='#333'/><text x='" << num(a.px(ref[0].first) + 7) << "' y='"
-      << num(a.py(ref[0].second) + 4)
-      << "' font-size='11' fill='#333'>t = " << general(p.times.empty() ? 0.0 : p.times.front())
-      << " s</text>\n";
+  if (!ref.empty()) {
+    // Mark where the path starts; the label goes on the side with room.
+    const double X = a.px(ref[0].first), Y = a.py(ref[0].second);
+    const bool right = X < box.x + box.w - 70;
+    o << "<circle cx='" << num(X) << "' cy='" << num(Y) << "' r='4' fill='none' stroke='#333'/>"
+      << "<text x='" << num(right ? X + 7 : X - 7) << "' y='" << num(Y + 4) << "' font-size='11' "
+      << "fill='#333' text-anchor='" << (right ? "start" : "end")
+      << "'>t = " << general(p.times.empty() ? 0.0 : p.times.front()) << " s</text>\n";
+  }
 }
 
 }  // namespace
