@@ -1,0 +1,75 @@
+// Quantization of rotation outputs to glTF's normalized integers, and the choice per track of
+// the smallest encoding whose error still fits the budget.
+//
+// Promise: codes decode exactly as glTF 2.0 defines (3.11, animations): signed short
+// f = max(c / 32767, -1), signed byte f = max(c / 127, -1); the plain encoder is round(f * s).
+// The track quantizer does better than plain rounding: per key it searches the neighbouring
+// codes (floor / ceil of each component, one step further for bytes) and keeps the one whose
+// decoded key, normalized as a player would, is closest in angle to the source key, subject to
+//  - unit length within the Khronos validator's tolerance: glTF-Validator reports
+//    ACCESSOR_ANIMATION_SAMPLER_OUTPUT_NON_NORMALIZED_QUATERNION (an error) when
+//    |sqrt(sum of decoded components^2) - 1| > 0.00769 (errors.dart: "slightly greater than
+//    the maximum error from signed 8-bit quantization"); plain rounding to bytes can exceed it;
+//  - the sign of the dot product of consecutive decoded keys equals the source pair's, with a
+//    magnitude a float player cannot misread: that sign alone decides the direction a short-arc
+//    player turns, and rounding near 180 degrees could flip it.
+// A key with no such code fails the encoding, and choose_encoding moves to a wider one.
+// decode(c) * s rounds back to c exactly, so a writer that stores round(v * s) of the decoded
+// values reproduces the chosen codes.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "rotclean/track.hpp"
+
+namespace rotclean {
+
+std::int16_t encode_snorm16(float f);  // round(f * 32767), clamped to [-32767, 32767]
+std::int8_t encode_snorm8(float f);    // round(f * 127), clamped to [-127, 127]
+float decode_snorm16(std::int16_t c);  // max(c / 32767, -1)
+float decode_snorm8(std::int8_t c);    // max(c / 127, -1)
+
+// The validator's unit-length tolerance for rotation outputs (glTF-Validator 2.0.0-dev.3.x).
+inline constexpr double kValidatorUnitLengthTolerance = 0.00769;
+
+// Worst rotation angle (radians) between a unit key and its plainly rounded, normalized
+// encoding: every component off by half a step, 2 asin(2 * 0.5 / s). 0 for Float.
+double quantization_error_bound(Encoding encoding);
+
+enum class QuantizeMode { Auto, Float, Int16, Int8 };
+const char* to_string(QuantizeMode mode);  // "auto", "float", "16", "8"
+
+struct QuantizeOptions {
+  double tolerance_rad = 1e-3;       // max angle between a decoded key and its source key
+  double length_tolerance = 0.0075;  // |decoded length - 1|, inside the validator's 0.00769
+  double min_dot = 1e-5;             // |dot| of consecutive decoded keys (a float dot errs ~2e-7)
+  // Optional whole-track test on the decoded keys (e.g. max_angle_error against the source on
+  // the dense grid <= the remaining budget). An encoding is used only when it returns true.
+  std::function<bool(std::span<const glm::quat> decoded)> accept;
+};
+
+struct QuantizedTrack {
+  Encoding encoding = Encoding::Float;
+  // What a player reads: the decoded components (not normalized), one quaternion per key. For
+  // Float, the input values unchanged.
+  std::vector<glm::quat> decoded;
+  std::vector<std::int16_t> codes;  // 4 per key in glTF order x, y, z, w; empty for Float
+  double max_angle_rad = 0.0;       // largest decoded-key angle error (the stated error)
+  double max_length_error = 0.0;    // largest |decoded length - 1|
+  bool accepted = true;             // false only for Float when `accept` refused it
+};
+
+// Encodes unit keys with one integer encoding (Int16 or Int8). nullopt when some key has no
+// code within options (angle, length, sign), or `accept` refuses the result.
+std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, Encoding encoding,
+                                            const QuantizeOptions& options);
+
+// Auto tries Int8, Int16, then Float; a forced mode tries that encoding, then wider ones (the
+// error bound always holds). Float is the last resort and always returned.
+QuantizedTrack choose_encoding(std::span<const glm::quat> values, QuantizeMode mode,
+                               const QuantizeOptions& options);
+
+}  // namespace rotclean

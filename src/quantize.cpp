@@ -1,0 +1,152 @@
+// Normalized-integer rotation outputs: glTF's exact decode, a neighbour-code search per key that
+// keeps unit length (validator) and the direction of every pair, and the per-track choice of
+// encoding.
+#include "rotclean/quantize.hpp"
+
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "reduce_math.hpp"
+
+namespace rotclean {
+
+using namespace reduce_detail;
+
+namespace {
+
+template <int Scale>
+int encode_plain(float f) {
+  const double c = std::round(static_cast<double>(f) * Scale);
+  return static_cast<int>(std::clamp(c, -static_cast<double>(Scale), static_cast<double>(Scale)));
+}
+
+// glTF: f = max(c / s, -1), in float as a player computes it.
+float decode(int c, int scale) {
+  return std::max(static_cast<float>(c) / static_cast<float>(scale), -1.0f);
+}
+
+glm::dquat decoded_d(const std::array<int, 4>& c, int scale) {
+  glm::dquat q;
+  q.x = decode(c[0], scale);
+  q.y = decode(c[1], scale);
+  q.z = decode(c[2], scale);
+  q.w = decode(c[3], scale);
+  return q;
+}
+
+}  // namespace
+
+std::int16_t encode_snorm16(float f) { return static_cast<std::int16_t>(encode_plain<32767>(f)); }
+std::int8_t encode_snorm8(float f) { return static_cast<std::int8_t>(encode_plain<127>(f)); }
+float decode_snorm16(std::int16_t c) { return decode(c, 32767); }
+float decode_snorm8(std::int8_t c) { return decode(c, 127); }
+
+double quantization_error_bound(Encoding encoding) {
+  switch (encoding) {
+    case Encoding::Float:
+      return 0.0;
+    case Encoding::Int16:
+      return 2.0 * std::asin(2.0 * 0.5 / 32767.0);
+    case Encoding::Int8:
+      return 2.0 * std::asin(2.0 * 0.5 / 127.0);
+  }
+  return 0.0;
+}
+
+const char* to_string(QuantizeMode mode) {
+  switch (mode) {
+    case QuantizeMode::Auto:
+      return "auto";
+    case QuantizeMode::Float:
+      return "float";
+    case QuantizeMode::Int16:
+      return "16";
+    case QuantizeMode::Int8:
+      return "8";
+  }
+  return "?";
+}
+
+std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, Encoding encoding,
+                                            const QuantizeOptions& options) {
+  if (encoding == Encoding::Float) return std::nullopt;
+  const int scale = encoding == Encoding::Int16 ? 32767 : 127;
+  // Bytes are coarse enough that a code one step past floor / ceil is sometimes the only one
+  // with unit length or the right sign; shorts always have one among floor / ceil.
+  const int extra = encoding == Encoding::Int8 ? 1 : 0;
+  QuantizedTrack out;
+  out.encoding = encoding;
+  out.decoded.reserve(values.size());
+  out.codes.reserve(4 * values.size());
+  glm::dquat prev_src(1.0, 0.0, 0.0, 0.0), prev_dec(1.0, 0.0, 0.0, 0.0);
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    const glm::dquat src = normalized(to_d(values[k]));
+    const double f[4] = {src.x, src.y, src.z, src.w};
+    std::array<std::array<int, 4>, 4> options_per{};  // candidate codes per component
+    std::array<int, 4> count{};
+    for (int i = 0; i < 4; ++i) {
+      const double base = f[i] * scale;
+      const int lo = static_cast<int>(std::floor(base)) - extra;
+      const int hi = static_cast<int>(std::ceil(base)) + extra;
+      for (int c = lo; c <= hi && count[i] < 4; ++c) {
+        if (c >= -scale && c <= scale) options_per[i][count[i]++] = c;
+      }
+    }
+    // The source pair's direction: a player negates the second key only when dot < 0.
+    const double sign = k == 0 || glm::dot(prev_src, src) >= 0.0 ? 1.0 : -1.0;
+    double best_angle = std::numeric_limits<double>::infinity();
+    std::array<int, 4> best{};
+    glm::dquat best_dec(1.0, 0.0, 0.0, 0.0);
+    double best_len_err = 0.0;
+    std::array<int, 4> c{};
+    for (int a = 0; a < count[0]; ++a)
+      for (int b = 0; b < count[1]; ++b)
+        for (int d = 0; d < count[2]; ++d)
+          for (int e = 0; e < count[3]; ++e) {
+            c = {options_per[0][a], options_per[1][b], options_per[2][d], options_per[3][e]};
+            const glm::dquat dec = decoded_d(c, scale);
+            const double len = std::sqrt(glm::dot(dec, dec));
+            const double len_err = std::abs(len - 1.0);
+            if (len_err > options.length_tolerance) continue;
+            if (k > 0 && sign * glm::dot(prev_dec, dec) < options.min_dot) continue;
+            const double angle = angle_between(src, dec * (1.0 / len));
+            if (angle < best_angle) {
+              best_angle = angle;
+              best = c;
+              best_dec = dec;
+              best_len_err = len_err;
+            }
+          }
+    if (!(best_angle <= options.tolerance_rad)) return std::nullopt;
+    out.max_angle_rad = std::max(out.max_angle_rad, best_angle);
+    out.max_length_error = std::max(out.max_length_error, best_len_err);
+    for (int i = 0; i < 4; ++i) out.codes.push_back(static_cast<std::int16_t>(best[i]));
+    out.decoded.push_back(to_f(best_dec));
+    prev_src = src;
+    prev_dec = best_dec;
+  }
+  if (options.accept && !options.accept(out.decoded)) return std::nullopt;
+  return out;
+}
+
+QuantizedTrack choose_encoding(std::span<const glm::quat> values, QuantizeMode mode,
+                               const QuantizeOptions& options) {
+  if (mode == QuantizeMode::Auto || mode == QuantizeMode::Int8) {
+    if (auto q = quantize_keys(values, Encoding::Int8, options)) return *q;
+  }
+  if (mode != QuantizeMode::Float) {
+    if (auto q = quantize_keys(values, Encoding::Int16, options)) return *q;
+  }
+  QuantizedTrack out;
+  out.encoding = Encoding::Float;
+  out.decoded.assign(values.begin(), values.end());
+  for (const glm::quat& q : values) {
+    const double len = std::sqrt(glm::dot(to_d(q), to_d(q)));
+    out.max_length_error = std::max(out.max_length_error, std::abs(len - 1.0));
+  }
+  out.accepted = !options.accept || options.accept(out.decoded);
+  return out;
+}
+
+}  // namespace rotclean

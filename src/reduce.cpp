@@ -1,0 +1,399 @@
+// Keyframe reduction: breadth-first shortest path over admissible segments, pruned by necessary
+// conditions in the log map (see reduce.hpp for the argument). Everything runs in double
+// precision on a dense grid precomputed once per track.
+#include "rotclean/reduce.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+#include "reduce_math.hpp"
+
+namespace rotclean {
+
+using namespace reduce_detail;
+
+const char* to_string(Player player) {
+  switch (player) {
+    case Player::Slerp:
+      return "slerp";
+    case Player::Nlerp:
+      return "nlerp";
+    case Player::Both:
+      return "both";
+  }
+  return "?";
+}
+
+double displacement_for_angle(double angle_rad, double lever) {
+  return 2.0 * lever * std::sin(0.5 * std::min(std::abs(angle_rad), kPi));
+}
+
+double angle_for_displacement(double displacement, double lever) {
+  if (lever <= 0.0) return kPi;
+  const double chord = displacement / (2.0 * lever);
+  if (chord >= 1.0) return kPi;
+  return 2.0 * std::asin(std::max(0.0, chord));
+}
+
+namespace {
+
+// The source curve sampled on the dense grid: every key plus `sub` points between keys.
+struct Grid {
+  int per_key = 1;            // grid points per source interval (sub + 1)
+  std::vector<double> t;      // grid times
+  std::vector<glm::dquat> q;  // source curve (short-arc slerp), unit
+  std::size_t key(std::size_t k) const { return k * static_cast<std::size_t>(per_key); }
+};
+
+Grid make_grid(std::span<const double> times, std::span<const glm::dquat> keys, int sub) {
+  Grid g;
+  g.per_key = sub + 1;
+  const std::size_t n = keys.size();
+  const std::size_t size = n == 0 ? 0 : (n - 1) * static_cast<std::size_t>(g.per_key) + 1;
+  g.t.reserve(size);
+  g.q.reserve(size);
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const Arc arc(keys[k], keys[k + 1]);
+    for (int m = 0; m < g.per_key; ++m) {
+      const double u = static_cast<double>(m) / g.per_key;
+      g.t.push_back(times[k] + u * (times[k + 1] - times[k]));
+      g.q.push_back(m == 0 ? keys[k] : arc.slerp(u));
+    }
+  }
+  if (n > 0) {
+    g.t.push_back(times[n - 1]);
+    g.q.push_back(keys[n - 1]);
+  }
+  return g;
+}
+
+// An axis-aligned box in R^3 that only shrinks; empty once any axis has lo > hi.
+struct Box {
+  double lo[3], hi[3];
+  void reset() {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = -std::numeric_limits<double>::infinity();
+      hi[a] = std::numeric_limits<double>::infinity();
+    }
+  }
+  bool add(const glm::dvec3& c, double half) {  // returns false once empty
+    bool ok = true;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::max(lo[a], c[a] - half);
+      hi[a] = std::min(hi[a], c[a] + half);
+      ok = ok && lo[a] <= hi[a];
+    }
+    return ok;
+  }
+};
+
+// The necessary conditions for segments starting at key i (see reduce.hpp). feed() returns
+// false once no segment i->j whose span covers the point fed can be admissible.
+class Feasibility {
+ public:
+  Feasibility(const glm::dquat& start, double t_start, double tolerance, double min_dot,
+              bool constant_speed)
+      : inv_(glm::conjugate(start)), t0_(t_start), constant_speed_(constant_speed) {
+    tol_h_ = 0.5 * tolerance;
+    sin_tol_h_ = std::sin(tol_h_);
+    // Playback of an admissible segment stays within acos(min_dot) (half angle) of the start,
+    // so a source point farther than that plus the tolerance cannot be followed.
+    rho_limit_ = std::acos(std::clamp(min_dot, 0.0, 1.0)) + tol_h_;
+    direction_.reset();
+    velocity_.reset();
+  }
+
+  bool feed(double t, const glm::dquat& source) {
+    glm::dquat r = inv_ * source;
+    if (r.w < 0.0) r = -r;
+    const glm::dvec3 v(r.x, r.y, r.z);
+    const double s = glm::length(v);
+    const double rho = std::atan2(s, r.w);  // half angle from the start, in [0, pi/2]
+    if (rho > rho_limit_ * (1.0 + kMargin) + kTiny) return false;
+    const double tau = t - t0_;
+    if (s > 0.0 && std::sin(rho) > sin_tol_h_) {
+      const glm::dvec3 dir = v / s;
+      const double alpha = std::asin(std::min(1.0, sin_tol_h_ / std::sin(rho)));
+      const double a = std::min(kPi, alpha * (1.0 + kMargin) + kTiny);
+      if (!direction_.add(dir, 2.0 * std::sin(0.5 * a))) return false;
+    }
+    if (constant_speed_ && tau > 0.0) {
+      const double reach = rho + tol_h_;
+      if (reach < 0.5 * kPi - 1e-6) {
+        const double stretch = reach > 1e-8 ? reach / std::sin(reach) : 1.0;
+        const double radius = (stretch * tol_h_ * (1.0 + kMargin) + kTiny) / tau;
+        const glm::dvec3 center = s > 0.0 ? (v / s) * (rho / tau) : glm::dvec3(0.0);
+        if (!velocity_.add(center, radius)) return false;
+      }
+    }
+    return true;
+  }
+
+ private:
+  static constexpr double kMargin = 1e-6;  // relative safety margin (only ever loosens)
+  static constexpr double kTiny = 1e-12;
+  glm::dquat inv_;
+  double t0_;
+  bool constant_speed_;
+  double tol_h_ = 0.0, sin_tol_h_ = 0.0, rho_limit_ = 0.0;
+  Box direction_, velocity_;
+};
+
+struct Checker {
+  const Grid& grid;
+  std::span<const double> times;
+  std::span<const glm::dquat> keys;
+  const ReduceOptions& options;
+  double cos_half_tol;
+
+  // Whether every grid point strictly inside segment i->j passes. `hint` is the grid index that
+  // failed last for this start key: tried first, since failures cluster.
+  bool admissible(std::size_t i, std::size_t j, std::size_t& hint) const {
+    const Arc arc(keys[i], keys[j]);
+    if (j > i + 1 && arc.dot < options.min_dot) return false;
+    const std::size_t g0 = grid.key(i) + 1, g1 = grid.key(j);
+    const double t0 = times[i], dt = times[j] - times[i];
+    auto passes = [&](std::size_t g) {
+      const double u = (grid.t[g] - t0) / dt;
+      const glm::dquat& src = grid.q[g];
+      if (options.player != Player::Nlerp) {
+        const glm::dquat p = arc.slerp(u);
+        if (std::abs(glm::dot(p, src)) < cos_half_tol) return false;
+        if (options.check && options.check(static_cast<float>(grid.t[g]), src, p) > 1.0)
+          return false;
+      }
+      if (options.player != Player::Slerp) {
+        const glm::dquat p = arc.nlerp(u);
+        if (std::abs(glm::dot(p, src)) < cos_half_tol) return false;
+        if (options.check && options.check(static_cast<float>(grid.t[g]), src, p) > 1.0)
+          return false;
+      }
+      return true;
+    };
+    if (hint >= g0 && hint < g1 && !passes(hint)) return false;
+    for (std::size_t g = g0; g < g1; ++g) {
+      if (g == hint) continue;
+      if (!passes(g)) {
+        hint = g;
+        return false;
+      }
+    }
+    return true;
+  }
+};
+
+// Source pairs whose |dot| is below min_dot get evenly spaced points of their own slerp inserted,
+// so no output pair is ambiguous. Returns the (possibly) augmented track.
+struct Augmented {
+  std::vector<double> times;
+  std::vector<glm::dquat> keys;
+  std::vector<std::size_t> source_index;
+  std::size_t inserted = 0;
+};
+
+Augmented augment(std::span<const float> times, std::span<const glm::quat> values, double min_dot) {
+  Augmented out;
+  const std::size_t n = values.size();
+  out.times.reserve(n);
+  out.keys.reserve(n);
+  out.source_index.reserve(n);
+  const double max_half = std::acos(std::clamp(min_dot, 0.0, 1.0)) * 0.9;
+  for (std::size_t k = 0; k < n; ++k) {
+    const glm::dquat q = normalized(to_d(values[k]));
+    if (k > 0) {
+      const glm::dquat& prev = out.keys.back();
+      const Arc arc(prev, q);
+      if (arc.dot < min_dot && max_half > 0.0) {
+        const int pieces = static_cast<int>(std::ceil(arc.theta / max_half));
+        const float ta = times[k - 1], tb = times[k];
+        for (int m = 1; m < pieces; ++m) {
+          const float t = ta + (tb - ta) * static_cast<float>(m) / static_cast<float>(pieces);
+          if (!(t > static_cast<float>(out.times.back()) && t < tb)) continue;
+          const double u = (static_cast<double>(t) - ta) / (static_cast<double>(tb) - ta);
+          out.times.push_back(t);
+          out.keys.push_back(arc.slerp(u));
+          out.source_index.push_back(ReduceResult::npos);
+          ++out.inserted;
+        }
+      }
+    }
+    out.times.push_back(times[k]);
+    out.keys.push_back(q);
+    out.source_index.push_back(k);
+  }
+  return out;
+}
+
+// The best single value for the whole curve, if one is within tolerance everywhere.
+bool find_constant(const Grid& grid, const ReduceOptions& options, double cos_half_tol,
+                   glm::dquat& value) {
+  glm::dquat sum(0.0, 0.0, 0.0, 0.0);
+  const glm::dquat& first = grid.q.front();
+  for (const glm::dquat& q : grid.q) sum += glm::dot(q, first) < 0.0 ? -q : q;
+  const glm::dquat candidates[2] = {normalized(sum), first};
+  for (const glm::dquat& c : candidates) {
+    bool ok = true;
+    for (std::size_t g = 0; ok && g < grid.q.size(); ++g) {
+      ok = std::abs(glm::dot(c, grid.q[g])) >= cos_half_tol &&
+           !(options.check && options.check(static_cast<float>(grid.t[g]), grid.q[g], c) > 1.0);
+    }
+    if (ok) {
+      value = glm::dot(c, first) < 0.0 ? -c : c;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+ReduceResult reduce(std::span<const float> times, std::span<const glm::quat> values,
+                    const ReduceOptions& options) {
+  ReduceResult result;
+  const std::size_t n0 = std::min(times.size(), values.size());
+  if (n0 == 0) return result;
+  const Augmented src = augment(times.first(n0), values.first(n0), options.min_dot);
+  result.inserted = src.inserted;
+  const std::size_t n = src.keys.size();
+  const int sub = std::max(0, options.subdivisions);
+  const Grid grid = make_grid(src.times, src.keys, sub);
+  const double tol = std::max(0.0, options.tolerance_rad);
+  const double cos_half_tol = std::cos(0.5 * std::min(tol, kPi));
+
+  auto emit = [&](std::size_t k, const glm::dquat& q, std::size_t index) {
+    result.times.push_back(static_cast<float>(src.times[k]));
+    result.values.push_back(to_f(q));
+    result.source_index.push_back(index);
+  };
+
+  glm::dquat constant_value(1.0, 0.0, 0.0, 0.0);
+  if (n == 1 ||
+      (options.detect_constant && find_constant(grid, options, cos_half_tol, constant_value))) {
+    if (n == 1) constant_value = src.keys[0];
+    result.constant = true;
+    const bool exact = n == 1;
+    emit(0, constant_value, exact ? src.source_index[0] : ReduceResult::npos);
+    if (options.keep_duration && n > 1) emit(n - 1, constant_value, ReduceResult::npos);
+  } else {
+    // Breadth-first search: parent[j] is the start of the segment that first reached key j.
+    std::vector<std::size_t> parent(n, ReduceResult::npos);
+    std::vector<std::size_t> hint(n, 0);
+    parent[0] = 0;
+    std::deque<std::size_t> queue{0};
+    const Checker checker{grid, src.times, src.keys, options, cos_half_tol};
+    const std::size_t cap = options.max_segment_keys == 0 ? n : options.max_segment_keys;
+    while (!queue.empty() && parent[n - 1] == ReduceResult::npos) {
+      const std::size_t i = queue.front();
+      queue.pop_front();
+      Feasibility feasible(src.keys[i], src.times[i], tol, options.min_dot,
+                           options.player != Player::Nlerp);
+      for (std::size_t j = i + 1; j < n && j - i <= cap; ++j) {
+        bool open = true;
+        for (std::size_t g = grid.key(j - 1) + 1; open && g < grid.key(j); ++g)
+          open = feasible.feed(grid.t[g], grid.q[g]);
+        if (!open && j > i + 1) break;
+        if (parent[j] == ReduceResult::npos) {
+          ++result.segments_tested;
+          if (j == i + 1 || checker.admissible(i, j, hint[i])) {
+            parent[j] = i;
+            queue.push_back(j);
+            if (j == n - 1) break;
+          }
+        }
+        if (!open || !feasible.feed(grid.t[grid.key(j)], grid.q[grid.key(j)])) break;
+      }
+    }
+    std::vector<std::size_t> path;
+    for (std::size_t k = n - 1;; k = parent[k]) {
+      path.push_back(k);
+      if (k == 0) break;
+    }
+    std::reverse(path.begin(), path.end());
+    for (std::size_t k : path) emit(k, src.keys[k], src.source_index[k]);
+  }
+
+  // Sign continuity: every kept pair is played short-arc, so aligning signs changes nothing
+  // and makes the direction explicit (all dots >= min_dot, or the pair was split).
+  for (std::size_t k = 1; k < result.values.size(); ++k) {
+    if (glm::dot(result.values[k - 1], result.values[k]) < 0.0f)
+      result.values[k] = -result.values[k];
+  }
+  const auto src_t = times.first(n0);
+  const auto src_q = values.first(n0);
+  if (options.player == Player::Both) {
+    result.max_angle_rad =
+        std::max(max_angle_error(src_t, src_q, result.times, result.values, Player::Slerp, sub),
+                 max_angle_error(src_t, src_q, result.times, result.values, Player::Nlerp, sub));
+  } else {
+    result.max_angle_rad =
+        max_angle_error(src_t, src_q, result.times, result.values, options.player, sub);
+  }
+  return result;
+}
+
+namespace {
+
+// Plays a track at increasing times (a cursor walks the keys), as a glTF player would: clamped
+// outside, short-arc blend inside, keys normalized.
+class Playback {
+ public:
+  Playback(std::span<const float> times, std::span<const glm::quat> values, Player player)
+      : times_(times), player_(player) {
+    keys_.reserve(values.size());
+    for (const glm::quat& q : values) keys_.push_back(normalized(to_d(q)));
+  }
+  glm::dquat at(double t) {
+    const std::size_t n = keys_.size();
+    if (n == 1 || t <= times_[0]) return keys_[0];
+    if (t >= times_[n - 1]) return keys_[n - 1];
+    while (k_ + 2 < n && t >= times_[k_ + 1]) ++k_;
+    const double ta = times_[k_], tb = times_[k_ + 1];
+    const Arc arc(keys_[k_], keys_[k_ + 1]);
+    const double u = (t - ta) / (tb - ta);
+    return player_ == Player::Nlerp ? arc.nlerp(u) : arc.slerp(u);
+  }
+
+ private:
+  std::span<const float> times_;
+  std::vector<glm::dquat> keys_;
+  Player player_;
+  std::size_t k_ = 0;
+};
+
+}  // namespace
+
+double max_angle_error(std::span<const float> source_times,
+                       std::span<const glm::quat> source_values,
+                       std::span<const float> candidate_times,
+                       std::span<const glm::quat> candidate_values, Player player,
+                       int subdivisions) {
+  if (source_values.empty() || candidate_values.empty()) return 0.0;
+  if (player == Player::Both) {
+    return std::max(max_angle_error(source_times, source_values, candidate_times, candidate_values,
+                                    Player::Slerp, subdivisions),
+                    max_angle_error(source_times, source_values, candidate_times, candidate_values,
+                                    Player::Nlerp, subdivisions));
+  }
+  std::vector<double> knots;
+  knots.reserve(source_times.size() + candidate_times.size());
+  knots.insert(knots.end(), source_times.begin(), source_times.end());
+  knots.insert(knots.end(), candidate_times.begin(), candidate_times.end());
+  std::sort(knots.begin(), knots.end());
+  knots.erase(std::unique(knots.begin(), knots.end()), knots.end());
+  Playback source(source_times, source_values, Player::Slerp);
+  Playback candidate(candidate_times, candidate_values, player);
+  const int per = std::max(0, subdivisions) + 1;
+  double worst = 0.0;
+  for (std::size_t k = 0; k < knots.size(); ++k) {
+    const int steps = k + 1 < knots.size() ? per : 1;
+    for (int m = 0; m < steps; ++m) {
+      const double t =
+          m == 0 ? knots[k] : knots[k] + (knots[k + 1] - knots[k]) * m / static_cast<double>(per);
+      worst = std::max(worst, angle_between(source.at(t), candidate.at(t)));
+    }
+  }
+  return worst;
+}
+
+}  // namespace rotclean
