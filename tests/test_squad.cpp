@@ -32,8 +32,8 @@ glm::dvec3 velocity(const SquadCurve& c, float t, float h, bool right) {
 }
 
 TEST(Squad, LogExpMatchGlm) {
-  for (const glm::quat q : {axis_angle({1, 2, 3}, 37), axis_angle({0, 0, 1}, 179),
-                            axis_angle({-1, 0.5f, 0}, 0.001), glm::quat(1, 0, 0, 0)}) {
+  for (const glm::quat q :
+       {axis_angle({1, 2, 3}, 37), axis_angle({0, 0, 1}, 179), axis_angle({-1, 0.5f, 0}, 0.001)}) {
     const glm::quat ours = quat_log(q);
     const glm::quat theirs = glm::log(q);
     EXPECT_NEAR(ours.w, 0.0f, 1e-7f);
@@ -45,6 +45,9 @@ TEST(Squad, LogExpMatchGlm) {
     const glm::quat glm_back = glm::exp(theirs);
     EXPECT_LT(angle_deg(back, glm_back), 1e-4);
   }
+  // The identity (where glm::exp returns the zero quaternion) maps to zero and back.
+  EXPECT_EQ(quat_log(glm::quat(1, 0, 0, 0)), glm::quat(0, 0, 0, 0));
+  EXPECT_EQ(quat_exp(glm::quat(0, 0, 0, 0)), glm::quat(1, 0, 0, 0));
 }
 
 TEST(Squad, GreatCircleAtUniformTimesIsSlerp) {
@@ -106,14 +109,15 @@ TEST(Squad, AngularVelocityIsContinuousAtKeysWhereSlerpIsNot) {
   // The same keys with every control at its key: piecewise slerp, which has kinks at the keys.
   SquadCurve kinked = c;
   kinked.controls = kinked.keys;
-  const float h = 1e-3f;
+  const float h = 2.5e-4f;
   for (std::size_t i = 1; i + 1 < times.size(); ++i) {
     const glm::dvec3 left = velocity(c, times[i], h, false);
     const glm::dvec3 right = velocity(c, times[i], h, true);
     const double speed = glm::length(left);
     EXPECT_GT(speed, 0.1);
-    // Finite differences of step h carry an O(h) error; the kink of slerp is O(1).
-    EXPECT_LT(glm::length(left - right), 0.02 * speed + 0.02) << "key " << i;
+    // One-sided differences of step h differ by O(h) on a C1 curve (measured: it shrinks in
+    // proportion to h); the kink of slerp stays O(1).
+    EXPECT_LT(glm::length(left - right), 0.02 * speed + 0.005) << "key " << i;
     const glm::dvec3 kl = velocity(kinked, times[i], h, false);
     const glm::dvec3 kr = velocity(kinked, times[i], h, true);
     EXPECT_GT(glm::length(kl - kr), 0.2 * glm::length(kl)) << "key " << i;
