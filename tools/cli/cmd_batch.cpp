@@ -52,6 +52,7 @@ struct BatchArgs {
   std::string shard = "1/1";
   std::string report;
   bool quiet = false;
+  bool list = false;
   std::string progress = "auto";
   std::string format = "same";
   // The clean options, mirroring `rotclean clean`'s flags (tools/cli/cmd_clean.cpp).
@@ -111,6 +112,11 @@ int run_batch_command(const BatchArgs& args) {
                                                 : Progress::Auto;
   options.stop = &g_stop;
 
+  if (args.list) {
+    for (const auto& file : plan_batch(options)) std::cout << file.input.string() << "\n";
+    return 0;
+  }
+
   g_stop.store(false);
   StopSignals signals;
   return batch_exit_code(run_batch(options));
@@ -154,6 +160,8 @@ CLI::App* add_batch_command(CLI::App& app, Handler& handler) {
                   "Write a JSON Lines report: one object per file, then a summary")
       ->type_name("FILE.jsonl");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing but failures");
+  cmd->add_flag("--list", args->list,
+                "Print the input files this run (and shard) would clean, one per line, and exit");
   cmd->add_option("--progress", args->progress,
                   "Progress on stderr: a redrawn bar, one line per file, or auto (bar on a "
                   "terminal)")
