@@ -75,6 +75,7 @@ std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, E
   // Bytes are coarse enough that a code one step past floor / ceil is sometimes the only one
   // with unit length or the right sign; shorts always have one among floor / ceil.
   const int extra = encoding == Encoding::Int8 ? 1 : 0;
+  const double bound = quantization_error_bound(encoding);
   QuantizedTrack out;
   out.encoding = encoding;
   out.decoded.reserve(values.size());
@@ -96,6 +97,7 @@ std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, E
     // The source pair's direction: a player negates the second key only when dot < 0.
     const double sign = k == 0 || glm::dot(prev_src, src) >= 0.0 ? 1.0 : -1.0;
     double best_angle = std::numeric_limits<double>::infinity();
+    double best_score = std::numeric_limits<double>::infinity();
     std::array<int, 4> best{};
     glm::dquat best_dec(1.0, 0.0, 0.0, 0.0);
     double best_len_err = 0.0;
@@ -111,7 +113,13 @@ std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, E
             if (len_err > options.length_tolerance) continue;
             if (k > 0 && sign * glm::dot(prev_dec, dec) < options.min_dot) continue;
             const double angle = angle_between(src, dec * (1.0 / len));
-            if (angle < best_angle) {
+            if (angle > bound) continue;  // keep quantization_error_bound's promise
+            // Players that build a matrix from the key without normalizing it scale the mesh
+            // by about 1 + 2 (len - 1): weigh that like an angle (both move a point at unit
+            // distance by that much).
+            const double score = angle + 2.0 * len_err;
+            if (score < best_score) {
+              best_score = score;
               best_angle = angle;
               best = c;
               best_dec = dec;

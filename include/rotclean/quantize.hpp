@@ -4,8 +4,10 @@
 // Promise: codes decode exactly as glTF 2.0 defines (3.11, animations): signed short
 // f = max(c / 32767, -1), signed byte f = max(c / 127, -1); the plain encoder is round(f * s).
 // The track quantizer does better than plain rounding: per key it searches the neighbouring
-// codes (floor / ceil of each component, one step further for bytes) and keeps the one whose
-// decoded key, normalized as a player would, is closest in angle to the source key, subject to
+// codes (floor / ceil of each component, one step further for bytes) and keeps the one that
+// minimizes angle + 2 |length - 1|: the angle of the decoded key, normalized as a player would,
+// to the source key, plus what a player that does not normalize adds (a rotation matrix built
+// from a key of length 1 + e scales by about 1 + 2e). Subject to
 //  - unit length within the Khronos validator's tolerance: glTF-Validator reports
 //    ACCESSOR_ANIMATION_SAMPLER_OUTPUT_NON_NORMALIZED_QUATERNION (an error) when
 //    |sqrt(sum of decoded components^2) - 1| > 0.00769 (errors.dart: "slightly greater than
@@ -36,7 +38,8 @@ float decode_snorm8(std::int8_t c);    // max(c / 127, -1)
 inline constexpr double kValidatorUnitLengthTolerance = 0.00769;
 
 // Worst rotation angle (radians) between a unit key and its plainly rounded, normalized
-// encoding: every component off by half a step, 2 asin(2 * 0.5 / s). 0 for Float.
+// encoding: every component off by half a step, 2 asin(2 * 0.5 / s). 0 for Float. The code
+// search never exceeds it either (for shorts, plain rounding is always among its candidates).
 double quantization_error_bound(Encoding encoding);
 
 enum class QuantizeMode { Auto, Float, Int16, Int8 };
