@@ -305,6 +305,9 @@ ModeDiff evaluate(const Skeleton& skeleton, const Comparison& cmp, std::string m
   return md;
 }
 
+// The path is drawn, not measured: a finer grid than the metric's makes smooth curves.
+constexpr int kPathSubdivisions = 16;
+
 // The six virtual vertex directions of a node, as the metric places them: along its model-space
 // axes at the shell distance (the node's accumulated scale divided out).
 std::array<glm::dvec3, 6> vertices(const glm::dmat4& world, double shell_m) {
@@ -492,7 +495,7 @@ DiffResult diff_modes(const Document& doc, const DiffOptions& options) {
     std::vector<std::vector<const Candidate*>> cp;
     for (const auto& c : cands) cp.push_back(pointers(c));
     MeasureOptions go;
-    go.subdivisions = std::max(options.subdivisions, 4);
+    go.subdivisions = std::max(options.subdivisions, kPathSubdivisions);
     std::vector<const RotationTrack*> keys;
     for (const Candidate& c : cands[wm]) keys.push_back(&c.track);
     const std::vector<float> times = dense_grid(anim, pointers(refs), keys, go);
@@ -699,7 +702,7 @@ DiffResult diff_documents(const Document& a, const Document& b, const DiffOption
       if (!cur || w.max_object_mm > cur->max_object_mm ||
           (w.max_object_mm == cur->max_object_mm && w.max_angle_deg > cur->max_angle_deg)) {
         MeasureOptions go;
-        go.subdivisions = std::max(options.subdivisions, 4);
+        go.subdivisions = std::max(options.subdivisions, kPathSubdivisions);
         std::vector<const RotationTrack*> keys;
         for (const Candidate& c : cands) keys.push_back(&c.track);
         const std::vector<float> times = dense_grid(range, rp, keys, go);

@@ -125,7 +125,8 @@ std::string diff_json(const DiffResult& r) {
     ja["start"] = ad.start;
     ja["end"] = ad.end;
     if (r.two_files) {
-      for (auto& [k, v] : mode_json(r, a, 0).items()) ja[k] = v;
+      const ordered_json md = mode_json(r, a, 0);  // a named object: items() refers to it
+      for (const auto& [k, v] : md.items()) ja[k] = v;
     } else {
       ja["modes"] = ordered_json::object();
       for (std::size_t m = 0; m < r.modes.size(); ++m) ja["modes"][r.modes[m]] = mode_json(r, a, m);
@@ -226,12 +227,15 @@ std::string diff_table(const DiffResult& r, int top) {
   }
   anim_w = std::min<std::size_t>(anim_w, 20);
   node_w = std::min<std::size_t>(node_w, 28);
+  // One file: deg and mm per mode (times are in the JSON); two files: deg, mm and the time.
+  const bool with_time = r.two_files;
   o << "\nworst joints (" << shown << " of " << rows.size() << "; deg = max local angle, mm = max "
-    << "object-space error, s = time of the worst mm)\n";
+    << "object-space error" << (with_time ? ", s = time of the worst mm" : "") << ")\n";
   o << pad("animation", anim_w) << "  " << pad("node", node_w);
-  for (const std::string& m : r.modes)
-    o << "  " << pad((r.two_files ? std::string("B") : m) + " deg", 10, true) << pad("mm", 9, true)
-      << pad("s", 8, true);
+  for (const std::string& m : r.modes) {
+    o << "  " << pad((r.two_files ? std::string("B") : m) + " deg", 10, true) << pad("mm", 9, true);
+    if (with_time) o << pad("s", 8, true);
+  }
   o << "\n";
   for (std::size_t i = 0; i < shown; ++i) {
     const AnimationDiff& ad = r.animations[rows[i].a];
@@ -239,8 +243,8 @@ std::string diff_table(const DiffResult& r, int top) {
       << pad(ad.modes[0].channels[rows[i].c].node_name, node_w);
     for (const ModeDiff& md : ad.modes) {
       const ChannelDiff& c = md.channels[rows[i].c];
-      o << "  " << pad(fixed(c.max_angle_deg), 10, true) << pad(fixed(c.max_object_mm), 9, true)
-        << pad(fixed(c.worst_time, 2), 8, true);
+      o << "  " << pad(fixed(c.max_angle_deg), 10, true) << pad(fixed(c.max_object_mm), 9, true);
+      if (with_time) o << pad(fixed(c.worst_time, 2), 8, true);
     }
     o << "\n";
   }
