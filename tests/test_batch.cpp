@@ -310,7 +310,9 @@ TEST(Batch, InterruptLeavesNoPartialFile) {
     const auto& rig = rigs[i % rigs.size()];
     std::string rel = "d" + std::to_string(i % 7) + "/f" + std::to_string(i) + ".glb";
     fs::create_directories((t / "in" / rel).parent_path());
-    fs::create_hard_link(testdata(rig), t / "in" / rel);
+    std::error_code ec;
+    fs::create_hard_link(testdata(rig), t / "in" / rel, ec);
+    if (ec) fs::copy_file(testdata(rig), t / "in" / rel);
     rig_of[rel] = rig;
   }
   // What each rig's output must be, byte for byte.
