@@ -163,6 +163,29 @@ struct Loader {
     }
   }
 
+  bool hide_draco_indices(std::string& out) const {
+    const json* meshes = &array("meshes");
+    json copy;
+    bool changed = false;
+    for (std::size_t m = 0; m < meshes->size(); ++m) {
+      const json& mesh = (*meshes)[m];
+      if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array())
+        continue;
+      for (std::size_t p = 0; p < mesh["primitives"].size(); ++p) {
+        const json& prim = mesh["primitives"][p];
+        if (!prim.is_object() || !prim.contains("indices") || !prim.contains("extensions") ||
+            !prim["extensions"].is_object() ||
+            !prim["extensions"].contains("KHR_draco_mesh_compression"))
+          continue;
+        if (!changed) copy = src.json;
+        changed = true;
+        copy["meshes"][m]["primitives"][p].erase("indices");
+      }
+    }
+    if (changed) out = copy.dump();
+    return changed;
+  }
+
   void parse(std::span<const std::uint8_t> bytes, bool glb) {
     std::string_view text;
     std::optional<std::span<const std::uint8_t>> bin;
@@ -185,6 +208,12 @@ struct Loader {
       fail(std::string("broken JSON: ") + e.what());
     }
     precheck_json();
+
+    // tinygltf 2.7 refuses primitive indices without a bufferView, which is exactly what
+    // KHR_draco_mesh_compression primitives have: hide those from it (the writer uses the
+    // original JSON anyway).
+    std::string sanitized;
+    if (hide_draco_indices(sanitized)) text = sanitized;
 
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(&keep_image, nullptr);
