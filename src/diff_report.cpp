@@ -196,6 +196,32 @@ std::string diff_table(const DiffResult& r, int top) {
     o << c.node_name << " in " << anim_label(a) << " at " << fixed(c.worst_time) << " s\n";
   }
 
+  // Per animation (when there are several): the worst joint under the worst comparison.
+  if (r.animations.size() > 1) {
+    std::size_t w = 9;
+    for (const AnimationDiff& a : r.animations) w = std::max(w, anim_label(a).size());
+    w = std::min<std::size_t>(w, 24);
+    o << "\nper animation (worst comparison and its worst joint):\n";
+    for (const AnimationDiff& a : r.animations) {
+      std::size_t best = 0;
+      for (std::size_t m = 1; m < a.modes.size(); ++m)
+        if (a.modes[m].max_object_mm > a.modes[best].max_object_mm ||
+            (a.modes[m].max_object_mm == a.modes[best].max_object_mm &&
+             a.modes[m].max_angle_deg > a.modes[best].max_angle_deg))
+          best = m;
+      o << "  " << pad(anim_label(a), w);
+      if (a.modes.empty() || a.modes[best].worst < 0) {
+        o << "  no rotation channels\n";
+        continue;
+      }
+      const ModeDiff& md = a.modes[best];
+      const ChannelDiff& c = md.channels[std::size_t(md.worst)];
+      o << "  " << pad(r.two_files ? "B" : md.mode, 6) << pad(fixed(md.max_angle_deg), 9, true)
+        << " deg" << pad(fixed(md.max_object_mm), 10, true) << " mm   " << c.node_name << " at "
+        << fixed(c.worst_time) << " s\n";
+    }
+  }
+
   // Worst joints first: every (animation, channel), ranked by its worst comparison.
   struct Row {
     std::size_t a, c;
