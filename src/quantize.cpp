@@ -157,4 +157,71 @@ QuantizedTrack choose_encoding(std::span<const glm::quat> values, QuantizeMode m
   return out;
 }
 
+std::size_t encoded_bytes(std::size_t keys, Encoding encoding) {
+  const std::size_t value = encoding == Encoding::Int8 ? 4 : encoding == Encoding::Int16 ? 8 : 16;
+  return keys * (4 + value);
+}
+
+CompressedTrack compress_track(std::span<const float> times, std::span<const glm::quat> values,
+                               const CompressOptions& options) {
+  const double budget = options.reduce.tolerance_rad;
+  const Player player = options.reduce.player;
+  const int sub = options.reduce.subdivisions;
+  std::vector<Encoding> candidates;
+  switch (options.mode) {
+    case QuantizeMode::Auto:
+      candidates = {Encoding::Int8, Encoding::Int16, Encoding::Float};
+      break;
+    case QuantizeMode::Int8:
+      candidates = {Encoding::Int8, Encoding::Int16, Encoding::Float};
+      break;
+    case QuantizeMode::Int16:
+      candidates = {Encoding::Int16, Encoding::Float};
+      break;
+    case QuantizeMode::Float:
+      candidates = {Encoding::Float};
+      break;
+  }
+  std::optional<CompressedTrack> best;
+  for (Encoding enc : candidates) {
+    // A forced mode stops at the first encoding that fits; Auto compares them all.
+    if (best && options.mode != QuantizeMode::Auto) break;
+    const double bound = quantization_error_bound(enc);
+    if (enc != Encoding::Float && bound >= budget) continue;
+    ReduceResult r;
+    if (options.reduce_keys) {
+      ReduceOptions ro = options.reduce;
+      ro.tolerance_rad = budget - bound;
+      r = reduce(times, values, ro);
+    } else {
+      r.times.assign(times.begin(), times.end());
+      r.values.assign(values.begin(), values.end());
+      for (std::size_t k = 1; k < r.values.size(); ++k)
+        if (glm::dot(r.values[k - 1], r.values[k]) < 0.0f) r.values[k] = -r.values[k];
+    }
+    CompressedTrack c;
+    c.constant = r.constant;
+    c.inserted = r.inserted;
+    if (enc == Encoding::Float) {
+      c.values = r.values;
+    } else {
+      QuantizeOptions qo;
+      qo.tolerance_rad = budget;
+      qo.accept = [&](std::span<const glm::quat> decoded) {
+        return max_angle_error(times, values, r.times, decoded, player, sub) <= budget;
+      };
+      auto q = quantize_keys(r.values, enc, qo);
+      if (!q) continue;
+      c.values = std::move(q->decoded);
+      c.codes = std::move(q->codes);
+    }
+    c.encoding = enc;
+    c.times = std::move(r.times);
+    c.bytes = encoded_bytes(c.times.size(), enc);
+    c.max_angle_rad = max_angle_error(times, values, c.times, c.values, player, sub);
+    if (!best || c.bytes < best->bytes) best = std::move(c);
+  }
+  return std::move(*best);  // Float always yields a candidate
+}
+
 }  // namespace rotclean

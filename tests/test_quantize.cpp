@@ -13,6 +13,7 @@
 
 #include "reduce_reference.hpp"
 #include "rotclean/quantize.hpp"
+#include "rotclean/reduce.hpp"
 #include "test_util.hpp"
 
 namespace rotclean {
@@ -253,6 +254,72 @@ TEST(Quantize, QuantizedOutputsPassTheValidatorWherePlainRoundingFails) {
   EXPECT_NE(v.codes_json.find("ACCESSOR_ANIMATION_SAMPLER_OUTPUT_NON_NORMALIZED_QUATERNION"),
             std::string::npos)
       << v.raw;
+}
+
+// Quantization error counts in the budget: for each encoding, reduce within the budget less its
+// bound, quantize, verify; the smallest output wins and holds the budget on a 1 kHz grid.
+TEST(Quantize, CompressTrackHoldsTheBudgetWithTheSmallestOutput) {
+  int bytes_won = 0;
+  for (unsigned seed = 1; seed <= 6; ++seed) {
+    const test::SmoothTrack track = test::smooth_track(seed, 3.0, 30.0);
+    for (double budget_deg : {0.05, 0.5, 3.0}) {
+      CompressOptions co;
+      co.reduce.tolerance_rad = budget_deg * kDeg;
+      const CompressedTrack c = compress_track(track.times, track.values, co);
+      EXPECT_LE(
+          test::error_1khz(track.times, track.values, c.times, c.values, test::RefPlayer::Slerp),
+          co.reduce.tolerance_rad)
+          << seed << " " << budget_deg;
+      EXPECT_EQ(c.bytes, encoded_bytes(c.times.size(), c.encoding));
+      EXPECT_NE(c.encoding, Encoding::Float);  // shorts always fit at these budgets
+      // No single encoding does better than the choice.
+      for (QuantizeMode mode : {QuantizeMode::Float, QuantizeMode::Int16, QuantizeMode::Int8}) {
+        CompressOptions forced = co;
+        forced.mode = mode;
+        EXPECT_LE(c.bytes, compress_track(track.times, track.values, forced).bytes);
+      }
+      bytes_won += c.encoding == Encoding::Int8;
+      if (c.encoding != Encoding::Float) {
+        for (std::size_t k = 0; k < c.times.size(); ++k)
+          EXPECT_EQ(c.values[k].x, c.encoding == Encoding::Int16 ? decode_snorm16(c.codes[4 * k])
+                                                                 : decode_snorm8(c.codes[4 * k]));
+      }
+    }
+  }
+  EXPECT_GT(bytes_won, 0);  // at 3 degrees bytes pay for the keys they cost
+}
+
+TEST(Quantize, CompressTrackWithoutReductionKeepsEveryKey) {
+  const test::SmoothTrack track = test::smooth_track(4, 2.0, 30.0);
+  CompressOptions co;
+  co.reduce.tolerance_rad = 0.1 * kDeg;
+  co.reduce_keys = false;
+  const CompressedTrack c = compress_track(track.times, track.values, co);
+  EXPECT_EQ(c.times, track.times);
+  EXPECT_EQ(c.encoding, Encoding::Int16);
+  co.mode = QuantizeMode::Float;
+  const CompressedTrack f = compress_track(track.times, track.values, co);
+  EXPECT_EQ(f.encoding, Encoding::Float);
+  EXPECT_EQ(f.values[5].x, track.values[5].x);
+  EXPECT_EQ(f.max_angle_rad, 0.0);
+}
+
+TEST(Quantize, HalfTurnsSurviveReductionAndQuantization) {
+  // AnimatedCube's two half turns about -y, made continuous: reduce, then bytes and shorts.
+  const std::vector<float> times = {0.0f, 1.0f, 2.0f};
+  const std::vector<glm::quat> values = {xyzw(0, 0, 0, 1), xyzw(0, -1, 0, 4.371139e-8),
+                                         xyzw(0, -8.742278e-8, 0, -1)};
+  ReduceOptions ro;
+  ro.tolerance_rad = 0.5 * kDeg;
+  const ReduceResult r = reduce(times, values, ro);
+  for (Encoding enc : {Encoding::Int8, Encoding::Int16}) {
+    const auto q = quantize_keys(r.values, enc, within(1.0 * kDeg));
+    ASSERT_TRUE(q.has_value());
+    // Played back, the decoded keys turn the source's way (the wrong way would be 180 off).
+    EXPECT_LT(test::error_1khz(times, values, r.times, q->decoded, test::RefPlayer::Slerp),
+              1.0 * kDeg)
+        << to_string(enc);
+  }
 }
 
 }  // namespace

@@ -25,6 +25,7 @@
 #include <span>
 #include <vector>
 
+#include "rotclean/reduce.hpp"
 #include "rotclean/track.hpp"
 
 namespace rotclean {
@@ -74,5 +75,33 @@ std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, E
 // error bound always holds). Float is the last resort and always returned.
 QuantizedTrack choose_encoding(std::span<const glm::quat> values, QuantizeMode mode,
                                const QuantizeOptions& options);
+
+// Reduction and quantization of one track within one budget, the way the pipeline runs them.
+// Quantization error counts in the budget, and the two compete for it: bytes leave room for
+// fewer removed keys than shorts. For each encoding the mode allows, reduce within the budget
+// less that encoding's bound, quantize, and keep the candidate only if its decoded keys, played
+// against the source on the dense grid (max_angle_error, with the player asked), fit the whole
+// budget; the smallest output wins (values plus float times: 4 + 4, 8 or 16 bytes per key).
+struct CompressOptions {
+  ReduceOptions reduce;  // tolerance_rad is the track's whole budget; player and grid apply
+  QuantizeMode mode = QuantizeMode::Auto;
+  bool reduce_keys = true;  // false (--no-reduce): keep every key, only quantize
+};
+
+struct CompressedTrack {
+  std::vector<float> times;
+  std::vector<glm::quat> values;  // what to write: decoded components (Float: unit keys)
+  Encoding encoding = Encoding::Float;
+  std::vector<std::int16_t> codes;  // x, y, z, w per key for Int16 / Int8
+  bool constant = false;
+  std::size_t inserted = 0;    // half-turn midpoints (see reduce)
+  double max_angle_rad = 0.0;  // measured: written keys against the source, dense grid
+  std::size_t bytes = 0;       // output values + times
+};
+
+std::size_t encoded_bytes(std::size_t keys, Encoding encoding);  // keys * (4 + value size)
+
+CompressedTrack compress_track(std::span<const float> times, std::span<const glm::quat> values,
+                               const CompressOptions& options);
 
 }  // namespace rotclean
