@@ -71,12 +71,20 @@ struct Box {
   double x, y, w, h;  // pixels
 };
 
-// Maps data (x in [x0, x1], y in [y0, y1]) into a box, y up.
+// Maps data (x in [x0, x1], y in [y0, y1]) into a box, y up. With log_floor > 0 the y axis is
+// logarithmic: y0, y1 are powers of ten, values below log_floor sit on the floor.
 struct Axes {
   Box box;
   double x0, x1, y0, y1;
+  double log_floor = 0.0;
   double px(double x) const { return box.x + (x - x0) / (x1 - x0) * box.w; }
-  double py(double y) const { return box.y + box.h - (y - y0) / (y1 - y0) * box.h; }
+  double py(double y) const {
+    if (log_floor > 0.0) {
+      const double v = std::log10(std::max(y, log_floor));
+      return box.y + box.h - (v - std::log10(y0)) / (std::log10(y1) - std::log10(y0)) * box.h;
+    }
+    return box.y + box.h - (y - y0) / (y1 - y0) * box.h;
+  }
 };
 
 void axes_frame(std::ostringstream& o, const Axes& a, const std::string& xlabel,
@@ -92,19 +100,25 @@ void axes_frame(std::ostringstream& o, const Axes& a, const std::string& xlabel,
       << "' text-anchor='middle' font-size='11'>" << general(std::fabs(x) < 1e-12 ? 0 : x)
       << "</text>\n";
   }
-  const double ys = nice_step(a.y1 - a.y0, 4);
-  for (double y = (y_from_zero ? 0.0 : std::ceil(a.y0 / ys - 1e-9) * ys); y <= a.y1 + 1e-9 * ys;
-       y += ys) {
+  std::vector<double> yticks;
+  if (a.log_floor > 0.0) {
+    for (double y = a.y0; y <= a.y1 * 1.0001; y *= 10.0) yticks.push_back(y);
+  } else {
+    const double ys = nice_step(a.y1 - a.y0, 4);
+    for (double y = (y_from_zero ? 0.0 : std::ceil(a.y0 / ys - 1e-9) * ys); y <= a.y1 + 1e-9 * ys;
+         y += ys)
+      yticks.push_back(std::fabs(y) < 1e-12 * ys ? 0.0 : y);
+  }
+  for (double y : yticks) {
     const double Y = a.py(y);
     o << "<line x1='" << num(a.box.x) << "' y1='" << num(Y) << "' x2='" << num(a.box.x + a.box.w)
       << "' y2='" << num(Y) << "' stroke='#e4e4e4'/>"
       << "<text x='" << num(a.box.x - 4) << "' y='" << num(Y + 4)
-      << "' text-anchor='end' font-size='11'>" << general(std::fabs(y) < 1e-12 ? 0 : y)
-      << "</text>\n";
+      << "' text-anchor='end' font-size='11'>" << general(y) << "</text>\n";
   }
   o << "<text x='" << num(a.box.x + a.box.w / 2) << "' y='" << num(a.box.y + a.box.h + 27)
     << "' text-anchor='middle' font-size='11' fill='#444'>" << esc(xlabel) << "</text>\n";
-  const double lx = a.box.x - 38, ly = a.box.y + a.box.h / 2;
+  const double lx = a.box.x - 46, ly = a.box.y + a.box.h / 2;
   o << "<text x='" << num(lx) << "' y='" << num(ly) << "' text-anchor='middle' font-size='11' "
     << "fill='#444' transform='rotate(-90 " << num(lx) << " " << num(ly) << ")'>" << esc(ylabel)
     << "</text>\n";
@@ -168,17 +182,30 @@ std::string anim_label(const AnimationDiff& a) {
 void error_panel(std::ostringstream& o, const DiffResult& r, const Ranked& row, int rank,
                  const Box& box) {
   const AnimationDiff& ad = r.animations[row.animation];
-  double ymax = 0.0;
-  for (const ModeDiff& md : ad.modes) ymax = std::max(ymax, md.channels[row.channel].max_object_mm);
-  const double step = nice_step(ymax > 0 ? ymax : 1.0, 4);
-  ymax = ymax > 0 ? std::ceil(ymax * 1.05 / step) * step : 1.0;
-  Axes a{box, double(ad.start), double(ad.end > ad.start ? ad.end : ad.start + 1.0f), 0.0, ymax};
+  double ymax = 0.0, ymin_nonzero = 0.0;
+  for (const ModeDiff& md : ad.modes) {
+    const double m = md.channels[row.channel].max_object_mm;
+    ymax = std::max(ymax, m);
+    if (m > 0.0 && (ymin_nonzero == 0.0 || m < ymin_nonzero)) ymin_nonzero = m;
+  }
+  Axes a{box, double(ad.start), double(ad.end > ad.start ? ad.end : ad.start + 1.0f), 0.0, 1.0};
+  // When one mode's error dwarfs another's (step next to nlerp, say), a linear axis would draw
+  // the small one as a flat line on zero: use a log axis from a decade below the smallest peak.
+  const bool log_axis = ymin_nonzero > 0.0 && ymax / ymin_nonzero > 20.0;
+  if (log_axis) {
+    a.y0 = std::pow(10.0, std::floor(std::log10(ymin_nonzero)) - 1.0);
+    a.y1 = std::pow(10.0, std::ceil(std::log10(ymax * 1.05)));
+    a.log_floor = a.y0;
+  } else {
+    const double step = nice_step(ymax > 0 ? ymax : 1.0, 4);
+    a.y1 = ymax > 0 ? std::ceil(ymax * 1.05 / step) * step : 1.0;
+  }
   const ChannelDiff& worst = ad.modes[row.mode].channels[row.channel];
   o << "<text x='" << num(box.x) << "' y='" << num(box.y - 6) << "' font-size='13'>"
     << "<tspan font-weight='bold'>" << rank << ". " << esc(worst.node_name) << "</tspan>"
     << "<tspan fill='#555'> (" << esc(anim_label(ad)) << "): max " << num(row.mm, 2) << " mm, "
     << num(row.deg, 2) << "\u00b0</tspan></text>\n";
-  axes_frame(o, a, "time (s)", "error (mm)", true);
+  axes_frame(o, a, "time (s)", log_axis ? "error (mm, log)" : "error (mm)", true);
   for (const ModeDiff& md : ad.modes)
     series_line(o, a, md.times, md.channels[row.channel].object_mm, mode_color(md.mode), 1.5);
 }
@@ -320,11 +347,11 @@ std::string diff_svg(const DiffResult& r, const SvgOptions& options) {
   // Error over time, worst joints first.
   for (std::size_t i = 0; i < k; ++i)
     error_panel(o, r, rows[i], int(i + 1),
-                Box{70, top + 20 + double(i) * (panel_h + panel_gap), 560, panel_h});
+                Box{82, top + 20 + double(i) * (panel_h + panel_gap), 560, panel_h});
   if (rows.empty())
     o << "<text x='70' y='" << num(top + 40) << "' font-size='13'>no rotation channels</text>\n";
   if (rows.size() > k)
-    o << "<text x='70' y='" << num(top + double(k) * (panel_h + panel_gap) + 8)
+    o << "<text x='82' y='" << num(top + double(k) * (panel_h + panel_gap) + 8)
       << "' font-size='11' fill='#555'>" << rows.size() - k
       << " more joints below these; see the table or --csv</text>\n";
 
