@@ -13,10 +13,10 @@
 namespace rotclean {
 
 struct Skeleton {
-  std::vector<int> parent;           // -1 for roots
-  std::vector<int> order;            // every node, parents before their children
-  std::vector<bool> has_matrix;      // node uses a fixed local matrix
-  std::vector<glm::dmat4> matrix;    // that matrix (identity otherwise)
+  std::vector<int> parent;         // -1 for roots
+  std::vector<int> order;          // every node, parents before their children
+  std::vector<bool> has_matrix;    // node uses a fixed local matrix
+  std::vector<glm::dmat4> matrix;  // that matrix (identity otherwise)
   std::vector<glm::dquat> rest_rotation;
   std::vector<glm::dvec3> rest_translation;
   std::vector<glm::dvec3> rest_scale;
@@ -35,7 +35,8 @@ Pose rest_pose(const Skeleton& skeleton);
 
 // The pose of `anim` at time t: rest values overridden by the animation's translation and scale
 // tracks, and by the rotation tracks given (one per entry of anim.rotations, so a caller can
-// pass the source or the rewritten tracks), each blended with `blend` when LINEAR.
+// pass the source or the rewritten tracks), each blended with `blend` when LINEAR. A null (or
+// missing) entry plays anim.rotations[i].track. Reuses `pose`'s storage (no allocation once sized).
 void pose_at(const Skeleton& skeleton, const Animation& anim,
              std::span<const RotationTrack* const> rotations, float t, Blend blend, Pose& pose);
 
