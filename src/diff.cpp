@@ -308,6 +308,16 @@ ModeDiff evaluate(const Skeleton& skeleton, const Comparison& cmp, std::string m
 // The path is drawn, not measured: a finer grid than the metric's makes smooth curves.
 constexpr int kPathSubdivisions = 16;
 
+// A long animation's path would be a scribble of loops: keep the 4 seconds around the worst
+// error (the picture says which).
+std::vector<float> path_window(std::vector<float> times, float worst) {
+  constexpr float kHalf = 2.0f;
+  if (times.empty() || times.back() - times.front() <= 2.0f * kHalf) return times;
+  const float lo = std::clamp(worst - kHalf, times.front(), times.back() - 2.0f * kHalf);
+  std::erase_if(times, [&](float t) { return t < lo || t > lo + 2.0f * kHalf; });
+  return times;
+}
+
 // The six virtual vertex directions of a node, as the metric places them: along its model-space
 // axes at the shell distance (the node's accumulated scale divided out).
 std::array<glm::dvec3, 6> vertices(const glm::dmat4& world, double shell_m) {
@@ -498,8 +508,9 @@ DiffResult diff_modes(const Document& doc, const DiffOptions& options) {
     go.subdivisions = std::max(options.subdivisions, kPathSubdivisions);
     std::vector<const RotationTrack*> keys;
     for (const Candidate& c : cands[wm]) keys.push_back(&c.track);
-    const std::vector<float> times = dense_grid(anim, pointers(refs), keys, go);
     const ChannelDiff& ch = r.animations[t.worst_animation].modes[wm].channels[t.worst_channel];
+    const std::vector<float> times =
+        path_window(dense_grid(anim, pointers(refs), keys, go), ch.worst_time);
     r.path = vertex_path(skeleton, anim, pointers(refs), cp, ch.node, times, options.shell_mm);
     r.path->animation = t.worst_animation;
     r.path->channel = t.worst_channel;
@@ -705,7 +716,7 @@ DiffResult diff_documents(const Document& a, const Document& b, const DiffOption
         go.subdivisions = std::max(options.subdivisions, kPathSubdivisions);
         std::vector<const RotationTrack*> keys;
         for (const Candidate& c : cands) keys.push_back(&c.track);
-        const std::vector<float> times = dense_grid(range, rp, keys, go);
+        const std::vector<float> times = path_window(dense_grid(range, rp, keys, go), w.worst_time);
         r.path = vertex_path(skeleton, range, rp, {cp}, w.node, times, options.shell_mm);
         r.path->animation = int(r.animations.size());
         r.path->channel = ad.modes[0].worst;

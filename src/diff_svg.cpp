@@ -46,6 +46,11 @@ std::string esc(const std::string& s) {
   return o;
 }
 
+// Long node names (exporters write GUIDs) are cut so titles stay inside their panel.
+std::string shorten(const std::string& s, std::size_t n) {
+  return s.size() <= n ? s : s.substr(0, n - 1) + "~";
+}
+
 std::string num(double v, int decimals = 1) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
@@ -191,7 +196,7 @@ void error_panel(std::ostringstream& o, const DiffResult& r, const Ranked& row, 
   Axes a{box, double(ad.start), double(ad.end > ad.start ? ad.end : ad.start + 1.0f), 0.0, 1.0};
   // When one mode's error dwarfs another's (step next to nlerp, say), a linear axis would draw
   // the small one as a flat line on zero: use a log axis from a decade below the smallest peak.
-  const bool log_axis = ymin_nonzero > 0.0 && ymax / ymin_nonzero > 20.0;
+  const bool log_axis = ymin_nonzero > 0.0 && ymax / ymin_nonzero > 10.0;
   if (log_axis) {
     a.y0 = std::pow(10.0, std::floor(std::log10(ymin_nonzero)) - 1.0);
     a.y1 = std::pow(10.0, std::ceil(std::log10(ymax * 1.05)));
@@ -202,9 +207,10 @@ void error_panel(std::ostringstream& o, const DiffResult& r, const Ranked& row, 
   }
   const ChannelDiff& worst = ad.modes[row.mode].channels[row.channel];
   o << "<text x='" << num(box.x) << "' y='" << num(box.y - 6) << "' font-size='13'>"
-    << "<tspan font-weight='bold'>" << rank << ". " << esc(worst.node_name) << "</tspan>"
-    << "<tspan fill='#555'> (" << esc(anim_label(ad)) << "): max " << num(row.mm, 2) << " mm, "
-    << num(row.deg, 2) << "\u00b0</tspan></text>\n";
+    << "<tspan font-weight='bold'>" << rank << ". " << esc(shorten(worst.node_name, 32))
+    << "</tspan>"
+    << "<tspan fill='#555'> (" << esc(shorten(anim_label(ad), 20)) << "): max " << num(row.mm, 2)
+    << " mm, " << num(row.deg, 2) << "\u00b0</tspan></text>\n";
   axes_frame(o, a, "time (s)", log_axis ? "error (mm, log)" : "error (mm)", true);
   for (const ModeDiff& md : ad.modes)
     series_line(o, a, md.times, md.channels[row.channel].object_mm, mode_color(md.mode), 1.5);
@@ -271,10 +277,12 @@ void path_panel(std::ostringstream& o, const DiffResult& r, const Box& box) {
              cy + extent / 2};
   const AnimationDiff& ad = r.animations[std::size_t(p.animation)];
   o << "<text x='" << num(box.x) << "' y='" << num(box.y - 24) << "' font-size='13'>"
-    << "<tspan font-weight='bold'>Virtual vertex path of " << esc(p.node_name) << "</tspan>"
-    << "<tspan fill='#555'> (" << esc(anim_label(ad)) << ")</tspan></text>\n";
+    << "<tspan font-weight='bold'>Virtual vertex path of " << esc(shorten(p.node_name, 28))
+    << "</tspan><tspan fill='#555'> (" << esc(shorten(anim_label(ad), 16)) << ")</tspan></text>\n";
   o << "<text x='" << num(box.x) << "' y='" << num(box.y - 8) << "' font-size='11' fill='#555'>"
-    << "projected on its plane of largest motion"
+    << "t = " << general(p.times.empty() ? 0.0 : p.times.front()) << " to "
+    << general(p.times.empty() ? 0.0 : p.times.back())
+    << " s, projected on its plane of largest motion"
     << (gain > 1.0 ? "; differences from the reference \u00d7" + general(gain) : std::string())
     << "</text>\n";
   axes_frame(o, a, "principal axis 1 (mm)", "principal axis 2 (mm)", false);
@@ -286,7 +294,7 @@ void path_panel(std::ostringstream& o, const DiffResult& r, const Box& box) {
     double lx = 1e300, ly = 1e300;
     for (const auto& [x, y] : pts2) {
       const double X = a.px(x), Y = a.py(y);
-      if (std::fabs(X - lx) + std::fabs(Y - ly) < 0.5) continue;  // sub-pixel steps
+      if (std::fabs(X - lx) + std::fabs(Y - ly) < 1.5) continue;  // steps too small to see
       o << num(X) << ',' << num(Y) << ' ';
       lx = X, ly = Y;
     }
@@ -377,7 +385,7 @@ std::string diff_svg(const DiffResult& r, const SvgOptions& options) {
       << esc(r.two_files ? "B vs A" : t.mode) << "</tspan><tspan x='" << num(pbox.x + 60) << "'>"
       << num(t.max_angle_deg, 3) << "\u00b0</tspan><tspan x='" << num(pbox.x + 160) << "'>"
       << num(t.max_object_mm, 3) << " mm</tspan><tspan x='" << num(pbox.x + 260) << "'>"
-      << esc(worst.size() > 26 ? worst.substr(0, 25) + "~" : worst) << "</tspan></text>\n";
+      << esc(shorten(worst, 26)) << "</tspan></text>\n";
   }
   o << "</svg>\n";
   return o.str();

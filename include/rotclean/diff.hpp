@@ -91,7 +91,8 @@ struct DiffTotals {
 };
 
 // The virtual vertex of the single worst joint, in model space (metres), along the grid of the
-// worst animation: as the reference plays it and under every comparison.
+// worst animation (at most the 4 s around the worst error): as the reference plays it and under
+// every comparison.
 struct VertexPath {
   int animation = -1;  // index in DiffResult::animations
   int channel = -1;    // index in ModeDiff::channels
