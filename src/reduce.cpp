@@ -183,46 +183,121 @@ struct Checker {
   }
 };
 
-// Source pairs whose |dot| is below min_dot get evenly spaced points of their own slerp inserted,
-// so no output pair is ambiguous. Returns the (possibly) augmented track.
+// Source pairs whose |dot| is below min_dot (in any track) get evenly spaced points of their
+// own slerp inserted, at the same times in every track, so no output pair is ambiguous.
 struct Augmented {
   std::vector<double> times;
-  std::vector<glm::dquat> keys;
+  std::vector<std::vector<glm::dquat>> keys;  // per track
   std::vector<std::size_t> source_index;
   std::size_t inserted = 0;
 };
 
-Augmented augment(std::span<const float> times, std::span<const glm::quat> values, double min_dot) {
+Augmented augment(std::span<const float> times, std::span<const std::span<const glm::quat>> tracks,
+                  double min_dot) {
   Augmented out;
-  const std::size_t n = values.size();
-  out.times.reserve(n);
-  out.keys.reserve(n);
-  out.source_index.reserve(n);
+  const std::size_t n = times.size();
+  out.keys.resize(tracks.size());
   const double max_half = std::acos(std::clamp(min_dot, 0.0, 1.0)) * 0.9;
+  std::vector<glm::dquat> q(tracks.size());
   for (std::size_t k = 0; k < n; ++k) {
-    const glm::dquat q = normalized(to_d(values[k]));
-    if (k > 0) {
-      const glm::dquat& prev = out.keys.back();
-      const Arc arc(prev, q);
-      if (arc.dot < min_dot && max_half > 0.0) {
-        const int pieces = static_cast<int>(std::ceil(arc.theta / max_half));
-        const float ta = times[k - 1], tb = times[k];
-        for (int m = 1; m < pieces; ++m) {
-          const float t = ta + (tb - ta) * static_cast<float>(m) / static_cast<float>(pieces);
-          if (!(t > static_cast<float>(out.times.back()) && t < tb)) continue;
-          const double u = (static_cast<double>(t) - ta) / (static_cast<double>(tb) - ta);
-          out.times.push_back(t);
-          out.keys.push_back(arc.slerp(u));
-          out.source_index.push_back(ReduceResult::npos);
-          ++out.inserted;
-        }
+    int pieces = 1;
+    for (std::size_t c = 0; c < tracks.size(); ++c) {
+      q[c] = normalized(to_d(tracks[c][k]));
+      if (k == 0 || max_half <= 0.0) continue;
+      const Arc arc(out.keys[c].back(), q[c]);
+      if (arc.dot < min_dot)
+        pieces = std::max(pieces, static_cast<int>(std::ceil(arc.theta / max_half)));
+    }
+    if (k > 0 && pieces > 1) {
+      const float ta = times[k - 1], tb = times[k];
+      std::vector<Arc> arcs;
+      for (std::size_t c = 0; c < tracks.size(); ++c) arcs.emplace_back(out.keys[c].back(), q[c]);
+      for (int m = 1; m < pieces; ++m) {
+        const float t = ta + (tb - ta) * static_cast<float>(m) / static_cast<float>(pieces);
+        if (!(t > static_cast<float>(out.times.back()) && t < tb)) continue;
+        const double u = (static_cast<double>(t) - ta) / (static_cast<double>(tb) - ta);
+        out.times.push_back(t);
+        for (std::size_t c = 0; c < tracks.size(); ++c) out.keys[c].push_back(arcs[c].slerp(u));
+        out.source_index.push_back(ReduceResult::npos);
+        ++out.inserted;
       }
     }
     out.times.push_back(times[k]);
-    out.keys.push_back(q);
+    for (std::size_t c = 0; c < tracks.size(); ++c) out.keys[c].push_back(q[c]);
     out.source_index.push_back(k);
   }
   return out;
+}
+
+// One track's data for the search.
+struct TrackSearch {
+  Grid grid;
+  double tolerance = 0.0;
+  double cos_half_tol = 1.0;
+};
+
+// Breadth-first search over keys: the shortest path from the first to the last key over
+// segments admissible for every track, pruned by each track's Feasibility. Returns the kept key
+// indices.
+std::vector<std::size_t> shortest_path(const Augmented& src, const std::vector<TrackSearch>& tracks,
+                                       const ReduceOptions& options, std::size_t& tested) {
+  const std::size_t n = src.times.size();
+  std::vector<std::size_t> parent(n, ReduceResult::npos);
+  std::vector<std::size_t> hint(n * tracks.size(), 0);
+  parent[0] = 0;
+  std::deque<std::size_t> queue{0};
+  std::vector<Checker> checkers;
+  for (std::size_t c = 0; c < tracks.size(); ++c)
+    checkers.push_back(
+        Checker{tracks[c].grid, src.times, src.keys[c], options, tracks[c].cos_half_tol});
+  const std::size_t cap = options.max_segment_keys == 0 ? n : options.max_segment_keys;
+  const std::size_t per = tracks.empty() ? 1 : static_cast<std::size_t>(tracks[0].grid.per_key);
+  std::vector<Feasibility> feasible;
+  while (!queue.empty() && parent[n - 1] == ReduceResult::npos) {
+    const std::size_t i = queue.front();
+    queue.pop_front();
+    feasible.clear();
+    for (std::size_t c = 0; c < tracks.size(); ++c)
+      feasible.emplace_back(src.keys[c][i], src.times[i], tracks[c].tolerance, options.min_dot,
+                            options.player != Player::Nlerp);
+    // Feeds the grid points [g0, g1) of every track; false once any track closes.
+    auto feed = [&](std::size_t g0, std::size_t g1) {
+      for (std::size_t c = 0; c < tracks.size(); ++c)
+        for (std::size_t g = g0; g < g1; ++g)
+          if (!feasible[c].feed(tracks[c].grid.t[g], tracks[c].grid.q[g])) return false;
+      return true;
+    };
+    for (std::size_t j = i + 1; j < n && j - i <= cap; ++j) {
+      const bool open = feed((j - 1) * per + 1, j * per);
+      if (!open && j > i + 1) break;
+      if (parent[j] == ReduceResult::npos) {
+        ++tested;
+        bool ok = true;
+        for (std::size_t c = 0; ok && j > i + 1 && c < tracks.size(); ++c)
+          ok = checkers[c].admissible(i, j, hint[i * tracks.size() + c]);
+        if (ok) {
+          parent[j] = i;
+          queue.push_back(j);
+          if (j == n - 1) break;
+        }
+      }
+      if (!open || !feed(j * per, j * per + 1)) break;
+    }
+  }
+  std::vector<std::size_t> path;
+  for (std::size_t k = n - 1;; k = parent[k]) {
+    path.push_back(k);
+    if (k == 0) break;
+  }
+  std::reverse(path.begin(), path.end());
+  return path;
+}
+
+// Makes every consecutive pair's dot non-negative: every kept pair is played short-arc, so
+// aligning signs changes nothing and makes the direction explicit.
+void make_signs_continuous(std::vector<glm::quat>& values) {
+  for (std::size_t k = 1; k < values.size(); ++k)
+    if (glm::dot(values[k - 1], values[k]) < 0.0f) values[k] = -values[k];
 }
 
 // The best single value for the whole curve, if one is within tolerance everywhere.
@@ -253,81 +328,71 @@ ReduceResult reduce(std::span<const float> times, std::span<const glm::quat> val
   ReduceResult result;
   const std::size_t n0 = std::min(times.size(), values.size());
   if (n0 == 0) return result;
-  const Augmented src = augment(times.first(n0), values.first(n0), options.min_dot);
+  const auto src_t = times.first(n0);
+  const auto src_q = values.first(n0);
+  const std::span<const glm::quat> one[1] = {src_q};
+  const Augmented src = augment(src_t, one, options.min_dot);
   result.inserted = src.inserted;
-  const std::size_t n = src.keys.size();
+  const std::size_t n = src.times.size();
   const int sub = std::max(0, options.subdivisions);
-  const Grid grid = make_grid(src.times, src.keys, sub);
-  const double tol = std::max(0.0, options.tolerance_rad);
-  const double cos_half_tol = std::cos(0.5 * std::min(tol, kPi));
+  std::vector<TrackSearch> tracks(1);
+  tracks[0].grid = make_grid(src.times, src.keys[0], sub);
+  tracks[0].tolerance = std::max(0.0, options.tolerance_rad);
+  tracks[0].cos_half_tol = std::cos(0.5 * std::min(tracks[0].tolerance, kPi));
 
   auto emit = [&](std::size_t k, const glm::dquat& q, std::size_t index) {
     result.times.push_back(static_cast<float>(src.times[k]));
     result.values.push_back(to_f(q));
     result.source_index.push_back(index);
   };
-
-  glm::dquat constant_value(1.0, 0.0, 0.0, 0.0);
-  if (n == 1 ||
-      (options.detect_constant && find_constant(grid, options, cos_half_tol, constant_value))) {
-    if (n == 1) constant_value = src.keys[0];
+  glm::dquat constant_value = src.keys[0][0];
+  if (n == 1 || (options.detect_constant &&
+                 find_constant(tracks[0].grid, options, tracks[0].cos_half_tol, constant_value))) {
     result.constant = true;
-    const bool exact = n == 1;
-    emit(0, constant_value, exact ? src.source_index[0] : ReduceResult::npos);
+    emit(0, constant_value, n == 1 ? src.source_index[0] : ReduceResult::npos);
     if (options.keep_duration && n > 1) emit(n - 1, constant_value, ReduceResult::npos);
   } else {
-    // Breadth-first search: parent[j] is the start of the segment that first reached key j.
-    std::vector<std::size_t> parent(n, ReduceResult::npos);
-    std::vector<std::size_t> hint(n, 0);
-    parent[0] = 0;
-    std::deque<std::size_t> queue{0};
-    const Checker checker{grid, src.times, src.keys, options, cos_half_tol};
-    const std::size_t cap = options.max_segment_keys == 0 ? n : options.max_segment_keys;
-    while (!queue.empty() && parent[n - 1] == ReduceResult::npos) {
-      const std::size_t i = queue.front();
-      queue.pop_front();
-      Feasibility feasible(src.keys[i], src.times[i], tol, options.min_dot,
-                           options.player != Player::Nlerp);
-      for (std::size_t j = i + 1; j < n && j - i <= cap; ++j) {
-        bool open = true;
-        for (std::size_t g = grid.key(j - 1) + 1; open && g < grid.key(j); ++g)
-          open = feasible.feed(grid.t[g], grid.q[g]);
-        if (!open && j > i + 1) break;
-        if (parent[j] == ReduceResult::npos) {
-          ++result.segments_tested;
-          if (j == i + 1 || checker.admissible(i, j, hint[i])) {
-            parent[j] = i;
-            queue.push_back(j);
-            if (j == n - 1) break;
-          }
-        }
-        if (!open || !feasible.feed(grid.t[grid.key(j)], grid.q[grid.key(j)])) break;
-      }
-    }
-    std::vector<std::size_t> path;
-    for (std::size_t k = n - 1;; k = parent[k]) {
-      path.push_back(k);
-      if (k == 0) break;
-    }
-    std::reverse(path.begin(), path.end());
-    for (std::size_t k : path) emit(k, src.keys[k], src.source_index[k]);
+    for (std::size_t k : shortest_path(src, tracks, options, result.segments_tested))
+      emit(k, src.keys[0][k], src.source_index[k]);
   }
+  make_signs_continuous(result.values);
+  result.max_angle_rad =
+      max_angle_error(src_t, src_q, result.times, result.values, options.player, sub);
+  return result;
+}
 
-  // Sign continuity: every kept pair is played short-arc, so aligning signs changes nothing
-  // and makes the direction explicit (all dots >= min_dot, or the pair was split).
-  for (std::size_t k = 1; k < result.values.size(); ++k) {
-    if (glm::dot(result.values[k - 1], result.values[k]) < 0.0f)
-      result.values[k] = -result.values[k];
+SharedReduceResult reduce_shared(std::span<const float> times,
+                                 std::span<const std::span<const glm::quat>> tracks,
+                                 std::span<const double> tolerance_rad,
+                                 const ReduceOptions& options) {
+  SharedReduceResult result;
+  const std::size_t n0 = times.size();
+  if (n0 == 0 || tracks.empty()) return result;
+  const Augmented src = augment(times, tracks, options.min_dot);
+  result.inserted = src.inserted;
+  const int sub = std::max(0, options.subdivisions);
+  std::vector<TrackSearch> search(tracks.size());
+  for (std::size_t c = 0; c < tracks.size(); ++c) {
+    search[c].grid = make_grid(src.times, src.keys[c], sub);
+    search[c].tolerance =
+        std::max(0.0, c < tolerance_rad.size() ? tolerance_rad[c] : options.tolerance_rad);
+    search[c].cos_half_tol = std::cos(0.5 * std::min(search[c].tolerance, kPi));
   }
-  const auto src_t = times.first(n0);
-  const auto src_q = values.first(n0);
-  if (options.player == Player::Both) {
-    result.max_angle_rad =
-        std::max(max_angle_error(src_t, src_q, result.times, result.values, Player::Slerp, sub),
-                 max_angle_error(src_t, src_q, result.times, result.values, Player::Nlerp, sub));
-  } else {
-    result.max_angle_rad =
-        max_angle_error(src_t, src_q, result.times, result.values, options.player, sub);
+  ReduceOptions opts = options;
+  opts.check = nullptr;  // per-point checks are per track; not used for shared times
+  const std::vector<std::size_t> path =
+      src.times.size() == 1 ? std::vector<std::size_t>{0}
+                            : shortest_path(src, search, opts, result.segments_tested);
+  result.values.resize(tracks.size());
+  for (std::size_t k : path) {
+    result.times.push_back(static_cast<float>(src.times[k]));
+    result.source_index.push_back(src.source_index[k]);
+  }
+  for (std::size_t c = 0; c < tracks.size(); ++c) {
+    for (std::size_t k : path) result.values[c].push_back(to_f(src.keys[c][k]));
+    make_signs_continuous(result.values[c]);
+    result.max_angle_rad.push_back(max_angle_error(times, tracks[c].first(n0), result.times,
+                                                   result.values[c], options.player, sub));
   }
   return result;
 }

@@ -280,6 +280,60 @@ TEST(Reduce, PruningKeepsTestsNearLinearInKeyCount) {
   EXPECT_LT(per_key_long, 1.5 * per_key_short);
 }
 
+TEST(ReduceShared, OneSetOfTimesHoldsEveryTrackOptimally) {
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    std::vector<test::SmoothTrack> tracks;
+    for (unsigned c = 0; c < 3; ++c)
+      tracks.push_back(test::smooth_track(seed * 10 + c, 1.5, 40.0, 8.0));
+    const std::vector<double> tol = {0.3 * kDeg, 0.8 * kDeg, 0.2 * kDeg};
+    std::vector<std::span<const glm::quat>> spans;
+    for (const auto& t : tracks) spans.emplace_back(t.values);
+    const SharedReduceResult r = reduce_shared(tracks[0].times, spans, tol, {});
+    ASSERT_EQ(r.values.size(), 3u);
+    std::size_t separate = 0, most = 0;
+    for (unsigned c = 0; c < 3; ++c) {
+      ASSERT_EQ(r.values[c].size(), r.times.size());
+      EXPECT_LE(
+          error_1khz(tracks[c].times, tracks[c].values, r.times, r.values[c], RefPlayer::Slerp),
+          tol[c]);
+      ReduceOptions o;
+      o.tolerance_rad = tol[c];
+      const std::size_t own = reduce(tracks[c].times, tracks[c].values, o).times.size();
+      separate += own;
+      most = std::max(most, own);
+    }
+    EXPECT_GE(r.times.size(), most);
+    EXPECT_LT(r.times.size(), tracks[0].times.size());  // a real reduction
+    // The exhaustive optimum over segments admissible for all three tracks.
+    const test::RefAdmissible ok0{tracks[0].times, tracks[0].values, tol[0]},
+        ok1{tracks[1].times, tracks[1].values, tol[1]},
+        ok2{tracks[2].times, tracks[2].values, tol[2]};
+    const std::size_t n = tracks[0].times.size();
+    std::vector<std::size_t> best(n, n + 1);
+    best[0] = 1;
+    for (std::size_t j = 1; j < n; ++j)
+      for (std::size_t i = 0; i < j; ++i)
+        if (best[i] + 1 < best[j] && ok0(i, j) && ok1(i, j) && ok2(i, j)) best[j] = best[i] + 1;
+    EXPECT_EQ(r.times.size(), best[n - 1]) << seed;
+    std::printf("shared times: %zu keys x 3 tracks (separately %zu keys in all)\n", r.times.size(),
+                separate);
+  }
+}
+
+TEST(ReduceShared, AHalfTurnInOneTrackSplitsTheTimesOfAll) {
+  const std::vector<float> times = {0.0f, 1.0f};
+  const std::vector<glm::quat> turn = {axis_angle(0, 0, 1, 0), axis_angle(179.99, 0, 1, 0)};
+  const std::vector<glm::quat> still = {axis_angle(10, 1, 0, 0), axis_angle(10, 1, 0, 0)};
+  const std::span<const glm::quat> spans[2] = {turn, still};
+  const double tol[2] = {0.1 * kDeg, 0.1 * kDeg};
+  const SharedReduceResult r = reduce_shared(times, spans, tol, {});
+  EXPECT_EQ(r.inserted, 1u);
+  ASSERT_EQ(r.times.size(), 3u);
+  EXPECT_EQ(r.times[1], 0.5f);
+  EXPECT_LT(eigen_angle(to_dq(r.values[0][1]), to_dq(axis_angle(89.995, 0, 1, 0))), 1e-5);
+  EXPECT_LT(eigen_angle(to_dq(r.values[1][1]), to_dq(still[0])), 1e-6);
+}
+
 TEST(Reduce, DisplacementAndAngleConvert) {
   // A 60 degree error at 1 m moves a point by the chord 2 sin(30 deg) = 1 m.
   EXPECT_NEAR(displacement_for_angle(60 * kDeg, 1.0), 1.0, 1e-12);

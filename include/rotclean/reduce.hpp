@@ -88,6 +88,25 @@ struct ReduceResult {
 ReduceResult reduce(std::span<const float> times, std::span<const glm::quat> values,
                     const ReduceOptions& options);
 
+// --shared-times: one set of key times for several tracks (one input accessor), the fewest
+// such that every track, played at those times, stays within its own tolerance (a segment is
+// admissible when it is admissible for every track; same search, pruning and half-turn rule).
+// All tracks are sampled at the same `times`. Constant tracks are not collapsed and
+// options.check is not used (both are per track); tolerance_rad has one entry per track.
+struct SharedReduceResult {
+  std::vector<float> times;
+  std::vector<std::vector<glm::quat>> values;  // per track, unit, sign-continuous
+  std::vector<std::size_t> source_index;       // per kept time (npos for inserted midpoints)
+  std::size_t inserted = 0;
+  std::vector<double> max_angle_rad;  // per track, measured on the dense grid
+  std::size_t segments_tested = 0;
+};
+
+SharedReduceResult reduce_shared(std::span<const float> times,
+                                 std::span<const std::span<const glm::quat>> tracks,
+                                 std::span<const double> tolerance_rad,
+                                 const ReduceOptions& options);
+
 // The largest angle (radians) between `candidate` played as `player` and `source` played as
 // glTF LINEAR (short-arc slerp), on the grid of every key of both plus `subdivisions` points
 // between consecutive grid times. Candidate values need not be unit (they are normalized as a
