@@ -114,8 +114,12 @@ Candidate make_candidate(const RotationTrack& ref, DiffMode mode,
     return c;
   }
   // Resampled on the grid: LINEAR source keys blended with the mode (step bakes the slerp
-  // values and holds them), other interpolations with their own; then played as glTF would.
+  // values and holds them), CUBICSPLINE with its own interpolation; then played as glTF would.
   const std::vector<float>& grid = *rate_grid;
+  if (ref.interpolation == Interpolation::Step) {  // clean --rate keeps STEP tracks too
+    c.track = ref;
+    return c;
+  }
   switch (mode) {
     case DiffMode::Slerp:
       c.track = resample(ref, grid, Blend::Slerp);
@@ -246,8 +250,8 @@ struct Comparison {
 };
 
 // Evaluates one comparison on the dense grid. `channels` arrives with its identity fields set.
-ModeDiff evaluate(const Skeleton& skeleton, const Comparison& cmp, std::string mode,
-                  std::vector<ChannelDiff> channels, const DiffOptions& options) {
+ModeDiff evaluate(const Document& doc, const Skeleton& skeleton, const Comparison& cmp,
+                  std::string mode, std::vector<ChannelDiff> channels, const DiffOptions& options) {
   ModeDiff md;
   md.mode = std::move(mode);
   MeasureOptions grid_options;
@@ -272,6 +276,13 @@ ModeDiff evaluate(const Skeleton& skeleton, const Comparison& cmp, std::string m
     instant.set(t, cmp.ref, cmp.cand);
     const std::vector<NodeError> errors =
         measure(skeleton, instant.anim(), instant.ref(), instant.cand(), instant_options);
+    for (std::size_t n = 0; n < errors.size(); ++n) {
+      if (errors[n].max_object_mm > md.max_object_mm) {
+        md.max_object_mm = errors[n].max_object_mm;
+        md.worst_node = int(n);
+        md.worst_time = t;
+      }
+    }
     for (std::size_t i = 0; i < channels.size(); ++i) {
       ChannelDiff& ch = channels[i];
       const NodeError& e = errors.at(std::size_t(ch.node));
@@ -299,7 +310,11 @@ ModeDiff evaluate(const Skeleton& skeleton, const Comparison& cmp, std::string m
          ch.max_angle_deg > channels[md.worst].max_angle_deg))
       md.worst = int(i);
   }
-  if (md.worst >= 0) md.max_object_mm = channels[md.worst].max_object_mm;
+  if (md.worst_node < 0 && md.worst >= 0) {  // nothing moved: name the worst channel
+    md.worst_node = channels[md.worst].node;
+    md.worst_time = channels[md.worst].worst_time;
+  }
+  if (md.worst_node >= 0) md.worst_node_name = node_label(doc, md.worst_node);
   if (options.keep_series) md.times = grid;
   md.channels = std::move(channels);
   return md;
@@ -387,25 +402,22 @@ void fill_totals(DiffResult& r) {
     for (std::size_t a = 0; a < r.animations.size(); ++a) {
       const ModeDiff& md = r.animations[a].modes[m];
       for (const ChannelDiff& ch : md.channels) sum += ch.mean_angle_deg, ++n;
-      tot.max_angle_deg = std::max(tot.max_angle_deg, md.max_angle_deg);
-      if (md.worst < 0) continue;
-      const ChannelDiff& w = md.channels[md.worst];
-      const ChannelDiff* cur =
-          tot.worst_animation < 0
-              ? nullptr
-              : &r.animations[tot.worst_animation].modes[m].channels[tot.worst_channel];
-      if (!cur || w.max_object_mm > cur->max_object_mm ||
-          (w.max_object_mm == cur->max_object_mm && w.max_angle_deg > cur->max_angle_deg)) {
+      if (md.worst_node < 0) continue;
+      if (tot.worst_animation < 0 || md.max_object_mm > tot.max_object_mm ||
+          (md.max_object_mm == tot.max_object_mm && md.max_angle_deg > tot.max_angle_deg)) {
         tot.worst_animation = int(a);
-        tot.worst_channel = md.worst;
-        tot.max_object_mm = w.max_object_mm;
+        tot.worst_node = md.worst_node;
+        tot.worst_node_name = md.worst_node_name;
+        tot.worst_time = md.worst_time;
+        tot.max_object_mm = md.max_object_mm;
       }
+      tot.max_angle_deg = std::max(tot.max_angle_deg, md.max_angle_deg);
     }
     tot.mean_angle_deg = n ? sum / double(n) : 0.0;
   }
 }
 
-// The comparison whose worst joint is the worst of all (by mm, then by angle).
+// The comparison with the worst node of all (by mm, then by angle).
 int worst_mode(const DiffResult& r) {
   int best = -1;
   for (std::size_t m = 0; m < r.totals.size(); ++m) {
@@ -489,7 +501,7 @@ DiffResult diff_modes(const Document& doc, const DiffOptions& options) {
         channels.back().keys_cand = cands[m][i].track.times.size();
       }
       Comparison cmp{&anim, pointers(refs), pointers(cands[m])};
-      ad.modes.push_back(evaluate(skeleton, cmp, r.modes[m], std::move(channels), options));
+      ad.modes.push_back(evaluate(doc, skeleton, cmp, r.modes[m], std::move(channels), options));
     }
     r.animations.push_back(std::move(ad));
   }
@@ -508,13 +520,12 @@ DiffResult diff_modes(const Document& doc, const DiffOptions& options) {
     go.subdivisions = std::max(options.subdivisions, kPathSubdivisions);
     std::vector<const RotationTrack*> keys;
     for (const Candidate& c : cands[wm]) keys.push_back(&c.track);
-    const ChannelDiff& ch = r.animations[t.worst_animation].modes[wm].channels[t.worst_channel];
     const std::vector<float> times =
-        path_window(dense_grid(anim, pointers(refs), keys, go), ch.worst_time);
-    r.path = vertex_path(skeleton, anim, pointers(refs), cp, ch.node, times, options.shell_mm);
+        path_window(dense_grid(anim, pointers(refs), keys, go), t.worst_time);
+    r.path = vertex_path(skeleton, anim, pointers(refs), cp, t.worst_node, times, options.shell_mm);
     r.path->animation = t.worst_animation;
-    r.path->channel = t.worst_channel;
-    r.path->node_name = ch.node_name;
+    r.path->node = t.worst_node;
+    r.path->node_name = t.worst_node_name;
   }
   return r;
 }
@@ -704,23 +715,24 @@ DiffResult diff_documents(const Document& a, const Document& b, const DiffOption
     ad.name = aa.name;
     ad.start = range.start;
     ad.end = range.end;
-    ad.modes.push_back(evaluate(skeleton, Comparison{&range, rp, cp}, "b", channels, options));
-    if (options.keep_path && ad.modes[0].worst >= 0) {
-      // Kept for the animation with the worst joint; replaced when a worse one comes.
-      const ChannelDiff& w = ad.modes[0].channels[ad.modes[0].worst];
-      const ChannelDiff* cur =
-          r.path ? &r.animations[r.path->animation].modes[0].channels[r.path->channel] : nullptr;
-      if (!cur || w.max_object_mm > cur->max_object_mm ||
-          (w.max_object_mm == cur->max_object_mm && w.max_angle_deg > cur->max_angle_deg)) {
+    ad.modes.push_back(evaluate(a, skeleton, Comparison{&range, rp, cp}, "b", channels, options));
+    const ModeDiff& md = ad.modes[0];
+    if (options.keep_path && md.worst_node >= 0) {
+      // Kept for the animation with the worst node; replaced when a worse one comes.
+      const ModeDiff* cur =
+          r.path ? &r.animations[std::size_t(r.path->animation)].modes[0] : nullptr;
+      if (!cur || md.max_object_mm > cur->max_object_mm ||
+          (md.max_object_mm == cur->max_object_mm && md.max_angle_deg > cur->max_angle_deg)) {
         MeasureOptions go;
         go.subdivisions = std::max(options.subdivisions, kPathSubdivisions);
         std::vector<const RotationTrack*> keys;
         for (const Candidate& c : cands) keys.push_back(&c.track);
-        const std::vector<float> times = path_window(dense_grid(range, rp, keys, go), w.worst_time);
-        r.path = vertex_path(skeleton, range, rp, {cp}, w.node, times, options.shell_mm);
+        const std::vector<float> times =
+            path_window(dense_grid(range, rp, keys, go), md.worst_time);
+        r.path = vertex_path(skeleton, range, rp, {cp}, md.worst_node, times, options.shell_mm);
         r.path->animation = int(r.animations.size());
-        r.path->channel = ad.modes[0].worst;
-        r.path->node_name = w.node_name;
+        r.path->node = md.worst_node;
+        r.path->node_name = md.worst_node_name;
       }
     }
     r.animations.push_back(std::move(ad));

@@ -17,16 +17,16 @@ std::string anim_label(const AnimationDiff& a) {
   return a.name.empty() ? "#" + std::to_string(a.index) : a.name;
 }
 
-ordered_json worst_json(const DiffResult& r, int animation, int mode, int channel) {
-  if (animation < 0 || channel < 0) return nullptr;
+ordered_json worst_json(const DiffResult& r, int animation, int node, const std::string& name,
+                        float time) {
+  if (animation < 0 || node < 0) return nullptr;
   const AnimationDiff& a = r.animations[std::size_t(animation)];
-  const ChannelDiff& c = a.modes[std::size_t(mode)].channels[std::size_t(channel)];
   ordered_json j;
   j["animation"] = a.index;
   j["animation_name"] = a.name;
-  j["node"] = c.node;
-  j["node_name"] = c.node_name;
-  j["time"] = c.worst_time;
+  j["node"] = node;
+  j["node_name"] = name;
+  j["time"] = time;
   return j;
 }
 
@@ -52,7 +52,7 @@ ordered_json mode_json(const DiffResult& r, std::size_t a, std::size_t m) {
   ordered_json j;
   j["max_angle_deg"] = md.max_angle_deg;
   j["max_object_mm"] = md.max_object_mm;
-  j["worst"] = worst_json(r, int(a), int(m), md.worst);
+  j["worst"] = worst_json(r, int(a), md.worst_node, md.worst_node_name, md.worst_time);
   j["channels"] = ordered_json::array();
   for (const ChannelDiff& c : md.channels) j["channels"].push_back(channel_json(c));
   return j;
@@ -64,7 +64,7 @@ ordered_json totals_json(const DiffResult& r, std::size_t m) {
   j["max_angle_deg"] = t.max_angle_deg;
   j["max_object_mm"] = t.max_object_mm;
   j["mean_angle_deg"] = t.mean_angle_deg;
-  j["worst"] = worst_json(r, t.worst_animation, int(m), t.worst_channel);
+  j["worst"] = worst_json(r, t.worst_animation, t.worst_node, t.worst_node_name, t.worst_time);
   return j;
 }
 
@@ -182,7 +182,7 @@ std::string diff_table(const DiffResult& r, int top) {
 
   // Per comparison totals.
   o << pad(r.two_files ? "" : "mode", 8) << pad("max deg", 10, true) << pad("mean deg", 10, true)
-    << pad("max mm", 10, true) << "   worst joint\n";
+    << pad("max mm", 10, true) << "   worst node (any node, as clean counts)\n";
   for (std::size_t m = 0; m < r.totals.size(); ++m) {
     const DiffTotals& t = r.totals[m];
     o << pad(r.two_files ? "B vs A" : t.mode, 8) << pad(fixed(t.max_angle_deg), 10, true)
@@ -192,8 +192,7 @@ std::string diff_table(const DiffResult& r, int top) {
       continue;
     }
     const AnimationDiff& a = r.animations[std::size_t(t.worst_animation)];
-    const ChannelDiff& c = a.modes[m].channels[std::size_t(t.worst_channel)];
-    o << c.node_name << " in " << anim_label(a) << " at " << fixed(c.worst_time) << " s\n";
+    o << t.worst_node_name << " in " << anim_label(a) << " at " << fixed(t.worst_time) << " s\n";
   }
 
   // Per animation (when there are several): the worst joint under the worst comparison.
@@ -210,15 +209,14 @@ std::string diff_table(const DiffResult& r, int top) {
              a.modes[m].max_angle_deg > a.modes[best].max_angle_deg))
           best = m;
       o << "  " << pad(anim_label(a), w);
-      if (a.modes.empty() || a.modes[best].worst < 0) {
+      if (a.modes.empty() || a.modes[best].worst_node < 0) {
         o << "  no rotation channels\n";
         continue;
       }
       const ModeDiff& md = a.modes[best];
-      const ChannelDiff& c = md.channels[std::size_t(md.worst)];
       o << "  " << pad(r.two_files ? "B" : md.mode, 6) << pad(fixed(md.max_angle_deg), 9, true)
-        << " deg" << pad(fixed(md.max_object_mm), 10, true) << " mm   " << c.node_name << " at "
-        << fixed(c.worst_time) << " s\n";
+        << " deg" << pad(fixed(md.max_object_mm), 10, true) << " mm   " << md.worst_node_name
+        << " at " << fixed(md.worst_time) << " s\n";
     }
   }
 

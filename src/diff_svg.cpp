@@ -23,6 +23,13 @@ const char* mode_color(const std::string& mode) {
 }
 constexpr const char* kReferenceColor = "#b0b0b0";
 
+// Dashes let a line show through another drawn over it (nlerp often sits on slerp).
+const char* mode_dash(const std::string& mode) {
+  if (mode == "nlerp") return " stroke-dasharray='6 3'";
+  if (mode == "squad") return " stroke-dasharray='2 2'";
+  return "";
+}
+
 std::string esc(const std::string& s) {
   std::string o;
   for (char c : s) {
@@ -131,11 +138,11 @@ void axes_frame(std::ostringstream& o, const Axes& a, const std::string& xlabel,
 
 // A polyline of (x, y) data, thinned to a min / max pair per two-pixel column.
 void series_line(std::ostringstream& o, const Axes& a, const std::vector<float>& xs,
-                 const std::vector<float>& ys, const char* color, double width) {
+                 const std::vector<float>& ys, const char* color, const char* dash, double width) {
   const std::size_t n = std::min(xs.size(), ys.size());
   if (n == 0) return;
-  o << "<polyline fill='none' stroke='" << color << "' stroke-width='" << num(width)
-    << "' stroke-linejoin='round' points='";
+  o << "<polyline fill='none' stroke='" << color << "' stroke-width='" << num(width) << "'" << dash
+    << " stroke-linejoin='round' points='";
   std::size_t i = 0;
   while (i < n) {
     const int col = int(std::floor(a.px(xs[i]) / 2.0));
@@ -213,7 +220,8 @@ void error_panel(std::ostringstream& o, const DiffResult& r, const Ranked& row, 
     << " mm, " << num(row.deg, 2) << "\u00b0</tspan></text>\n";
   axes_frame(o, a, "time (s)", log_axis ? "error (mm, log)" : "error (mm)", true);
   for (const ModeDiff& md : ad.modes)
-    series_line(o, a, md.times, md.channels[row.channel].object_mm, mode_color(md.mode), 1.5);
+    series_line(o, a, md.times, md.channels[row.channel].object_mm, mode_color(md.mode),
+                mode_dash(md.mode), 1.5);
 }
 
 void path_panel(std::ostringstream& o, const DiffResult& r, const Box& box) {
@@ -301,7 +309,8 @@ void path_panel(std::ostringstream& o, const DiffResult& r, const Box& box) {
     o << "'/>\n";
   };
   line(ref, kReferenceColor, 5.0, "stroke-linecap='round'");
-  for (std::size_t m = 0; m < modes.size(); ++m) line(modes[m], mode_color(r.modes[m]), 1.5, "");
+  for (std::size_t m = 0; m < modes.size(); ++m)
+    line(modes[m], mode_color(r.modes[m]), 1.5, mode_dash(r.modes[m]));
   if (!ref.empty()) {
     // Mark where the path starts; the label goes on the side with room.
     const double X = a.px(ref[0].first), Y = a.py(ref[0].second);
@@ -342,15 +351,16 @@ std::string diff_svg(const DiffResult& r, const SvgOptions& options) {
   // Legend.
   double lx = 20;
   const double ly = 72;
-  auto legend = [&](const std::string& label, const char* color, double w) {
+  auto legend = [&](const std::string& label, const char* color, const char* dash, double w) {
     o << "<line x1='" << num(lx) << "' y1='" << num(ly) << "' x2='" << num(lx + 28) << "' y2='"
-      << num(ly) << "' stroke='" << color << "' stroke-width='" << num(w) << "'/>"
+      << num(ly) << "' stroke='" << color << "' stroke-width='" << num(w) << "'" << dash << "/>"
       << "<text x='" << num(lx + 34) << "' y='" << num(ly + 4) << "' font-size='12'>" << esc(label)
       << "</text>\n";
     lx += 44 + 7.5 * double(label.size());
   };
-  for (const std::string& m : r.modes) legend(r.two_files ? "B" : m, mode_color(m), 2.5);
-  legend("reference (path)", kReferenceColor, 5);
+  for (const std::string& m : r.modes)
+    legend(r.two_files ? "B" : m, mode_color(m), mode_dash(m), 2.5);
+  legend("reference (path)", kReferenceColor, "", 5);
 
   // Error over time, worst joints first.
   for (std::size_t i = 0; i < k; ++i)
@@ -374,12 +384,8 @@ std::string diff_svg(const DiffResult& r, const SvgOptions& options) {
   for (std::size_t m = 0; m < r.totals.size(); ++m) {
     ty += 22;
     const DiffTotals& t = r.totals[m];
-    std::string worst = "-";
-    if (t.worst_animation >= 0 && t.max_object_mm > 0.0)
-      worst = r.animations[std::size_t(t.worst_animation)]
-                  .modes[m]
-                  .channels[std::size_t(t.worst_channel)]
-                  .node_name;
+    const std::string worst =
+        t.worst_animation >= 0 && t.max_object_mm > 0.0 ? t.worst_node_name : std::string("-");
     o << "<text x='" << num(pbox.x - 40) << "' y='" << num(ty) << "' font-size='12'>"
       << "<tspan fill='" << mode_color(t.mode) << "' font-weight='bold'>"
       << esc(r.two_files ? "B vs A" : t.mode) << "</tspan><tspan x='" << num(pbox.x + 60) << "'>"

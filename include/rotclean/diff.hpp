@@ -14,6 +14,8 @@
 // A's hierarchy, translations and scales. Animations match by name (else index), channels by
 // node name (else index); every structural difference becomes one line of `structural`.
 //
+// With a rate, STEP tracks are kept as they are, as clean --rate keeps them.
+//
 // Errors are evaluated on metric.hpp's dense grid (every key of both versions plus
 // `subdivisions` points between consecutive grid times), each grid time through
 // rotclean::measure, so the maxima are the ones clean reports for the same comparison.
@@ -66,9 +68,14 @@ struct ModeDiff {
   std::string mode;          // "slerp", ..., or "b" for two files
   std::vector<float> times;  // the grid (keep_series)
   std::vector<ChannelDiff> channels;
-  double max_angle_deg = 0.0;
+  int worst = -1;  // index in `channels` of the worst channel (largest mm, then largest angle)
+  double max_angle_deg = 0.0;  // over the channels
+  // Over every node, as clean --report counts it: a node without a rotation channel (a leaf
+  // bone, a mesh) that its parents move counts too.
   double max_object_mm = 0.0;
-  int worst = -1;  // index in `channels` of the worst joint (largest mm, then largest angle)
+  int worst_node = -1;  // the node of max_object_mm (of the worst channel when all are zero)
+  std::string worst_node_name;
+  float worst_time = 0.0f;
 };
 
 struct AnimationDiff {
@@ -84,10 +91,12 @@ struct AnimationDiff {
 struct DiffTotals {
   std::string mode;
   double max_angle_deg = 0.0;
-  double max_object_mm = 0.0;
+  double max_object_mm = 0.0;   // over every node (see ModeDiff)
   double mean_angle_deg = 0.0;  // mean over channels and grid times
-  int worst_animation = -1;     // index in DiffResult::animations
-  int worst_channel = -1;       // index in that animation's ModeDiff::channels
+  int worst_animation = -1;     // index in DiffResult::animations of the worst node
+  int worst_node = -1;
+  std::string worst_node_name;
+  float worst_time = 0.0f;
 };
 
 // The virtual vertex of the single worst joint, in model space (metres), along the grid of the
@@ -95,7 +104,7 @@ struct DiffTotals {
 // every comparison.
 struct VertexPath {
   int animation = -1;  // index in DiffResult::animations
-  int channel = -1;    // index in ModeDiff::channels
+  int node = -1;
   std::string node_name;
   std::vector<float> times;
   std::vector<glm::dvec3> reference;
