@@ -334,7 +334,7 @@ struct Loader {
       detail::AccessorDesc d = detail::describe_accessor(src.model, accessor);
       const tinygltf::Accessor& acc = src.model.accessors[std::size_t(accessor)];
       if (acc.bufferView >= 0 && stride_checked.insert(accessor).second) {
-        const json& v = src.json["bufferViews"][std::size_t(acc.bufferView)];
+        const json& v = array("bufferViews").at(std::size_t(acc.bufferView));
         if (v.contains("byteStride"))
           repair(ctx + ": accessor " + std::to_string(accessor) + " is read honouring byteStride " +
                      std::to_string(d.byte_stride) + " of bufferView " +
@@ -407,25 +407,47 @@ struct Loader {
 
   void load_animations() {
     const auto& anims = src.model.animations;
+    if (anims.size() != array("animations").size()) fail("tinygltf lost animations");
     src.skipped_channel.resize(anims.size());
     src.sampler_times.resize(anims.size());
     for (std::size_t a = 0; a < anims.size(); ++a) {
       const tinygltf::Animation& anim = anims[a];
       Animation out;
       out.name = anim.name;
-      src.skipped_channel[a].assign(anim.channels.size(), false);
+      // Channels come from the JSON: tinygltf silently drops channels without a target node
+      // (allowed by the spec, e.g. KHR_animation_pointer), which would shift the indices.
+      const json& janim = array("animations")[a];
+      const json* jchannels =
+          janim.is_object() && janim.contains("channels") ? &janim["channels"] : nullptr;
+      if (!jchannels || !jchannels->is_array())
+        fail("animation " + std::to_string(a) + " has no channels array");
+      src.skipped_channel[a].assign(jchannels->size(), false);
       src.sampler_times[a].resize(anim.samplers.size());
       bool any = false;
-      for (std::size_t c = 0; c < anim.channels.size(); ++c) {
-        const tinygltf::AnimationChannel& ch = anim.channels[c];
+      for (std::size_t c = 0; c < jchannels->size(); ++c) {
+        const json& jc = (*jchannels)[c];
         const std::string cctx = "animation " + std::to_string(a) + " channel " + std::to_string(c);
-        if (ch.sampler < 0 || std::size_t(ch.sampler) >= anim.samplers.size())
-          fail(cctx + " uses sampler " + std::to_string(ch.sampler) + ", which does not exist");
-        if (ch.target_path == "pointer" || ch.target_node < 0) {
+        const json* target = jc.is_object() && jc.contains("target") ? &jc["target"] : nullptr;
+        if (!target || !target->is_object()) fail(cctx + " has no target");
+        long long sampler_index = -1, target_node = -1;
+        if (!get_index(jc, "sampler", sampler_index)) fail(cctx + " has no sampler");
+        const bool has_node = get_index(*target, "node", target_node);
+        const std::string target_path = target->contains("path") && (*target)["path"].is_string()
+                                            ? (*target)["path"].get<std::string>()
+                                            : std::string();
+        if (target_path.empty()) fail(cctx + " has no target path");
+        if (sampler_index < 0 || std::size_t(sampler_index) >= anim.samplers.size())
+          fail(cctx + " uses sampler " + std::to_string(sampler_index) + ", which does not exist");
+        if (target_path == "pointer" || !has_node) {
           // KHR_animation_pointer targets and node-less (extension) targets: not ours.
           src.skipped_channel[a][c] = true;
           continue;
         }
+        struct {
+          int sampler, target_node;
+          const std::string& target_path;
+        } ch{int(sampler_index), int(target_node), target_path};
+        if (target_node < 0 || target_node > std::numeric_limits<int>::max()) ch.target_node = -2;
         Path path;
         if (ch.target_path == "rotation")
           path = Path::Rotation;
@@ -437,8 +459,8 @@ struct Loader {
           path = Path::Weights;
         else
           fail(cctx + ": unknown target path '" + ch.target_path + "'");
-        if (std::size_t(ch.target_node) >= doc.nodes.size())
-          fail(cctx + " targets node " + std::to_string(ch.target_node) + ", which does not exist");
+        if (ch.target_node < 0 || std::size_t(ch.target_node) >= doc.nodes.size())
+          fail(cctx + " targets node " + std::to_string(target_node) + ", which does not exist");
         const std::size_t s = std::size_t(ch.sampler);
         const tinygltf::AnimationSampler& sampler = anim.samplers[s];
         const std::string sctx = where(a, s);
@@ -568,9 +590,14 @@ Document load_impl(std::span<const std::uint8_t> bytes, const std::string& name,
   fs::path ext = fs::path(name).extension();
   src->glb = detail::has_glb_magic(bytes) || ext == ".glb" || ext == ".GLB";
   Loader loader{name, options, *src, doc, {}, {}};
-  loader.parse(bytes, src->glb);
-  loader.load_nodes();
-  loader.load_animations();
+  try {
+    loader.parse(bytes, src->glb);
+    loader.load_nodes();
+    loader.load_animations();
+  } catch (const nlohmann::json::exception& e) {
+    // A JSON value of an unexpected type somewhere we read it.
+    throw InputError(name + ": malformed glTF JSON: " + e.what());
+  }
   doc.path = name;
   doc.source = std::move(src);
   return doc;

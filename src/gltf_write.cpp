@@ -556,7 +556,11 @@ struct Builder {
 Plan make_plan(const Document& doc, Target target, const std::string& out_name) {
   if (!doc.source) throw OutputError(out_name + ": the document has no source file to write from");
   Builder b(doc, *doc.source, target, out_name);
-  return b.run();
+  try {
+    return b.run();
+  } catch (const nlohmann::json::exception& e) {
+    throw OutputError(out_name + ": cannot write: " + e.what());
+  }
 }
 
 std::string dump(const json& j, int indent, const std::string& out_name) {

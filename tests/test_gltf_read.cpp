@@ -586,3 +586,59 @@ TEST(GltfReadMalformed, MeshoptRequiredIsRefusedByName) {
 
 }  // namespace
 }  // namespace rotclean
+
+namespace rotclean {
+namespace {
+
+// Thousands of deterministic corruptions of a small GLB (flipped bytes in the header, the JSON
+// and the BIN chunk): each loads or throws InputError; nothing crashes or throws anything else.
+TEST(GltfReadMalformed, CorruptedBytesNeverCrash) {
+  using namespace rotclean::test;
+  Rig rig = chain(3);
+  ChannelSpec ch;
+  ch.node = 1;
+  ch.times = {0, 0.5f, 1};
+  ch.values = flat({rot_xyzw({0, 0, 1}, 0), rot_xyzw({0, 0, 1}, 90), rot_xyzw({0, 1, 0}, 45)});
+  ch.output.sparse = true;
+  rig.animations = {{"a", {ch}}};
+  const std::vector<std::uint8_t> glb = to_glb(build(rig));
+  std::uint32_t state = 12345;
+  auto next = [&] { return state = state * 1664525u + 1013904223u; };
+  const char* tokens[] = {"-1", "0", "1e9", "4294967296", "\"x\"", "null", "[]", "{}", "99"};
+  std::size_t loaded = 0, refused = 0;
+  for (int round = 0; round < 3000; ++round) {
+    std::vector<std::uint8_t> b = glb;
+    if (round % 2 == 0) {
+      // Random bytes anywhere.
+      for (int k = 0, n = 1 + int(next() % 4); k < n; ++k)
+        b[next() % b.size()] = std::uint8_t(next());
+    } else {
+      // Replace a number in the JSON with a hostile token (keeps the JSON mostly well-formed).
+      std::uint32_t json_len;
+      std::memcpy(&json_len, b.data() + 12, 4);
+      std::string text(b.begin() + 20, b.begin() + 20 + json_len);
+      std::size_t at = next() % text.size();
+      at = text.find_first_of("0123456789", at);
+      if (at == std::string::npos) continue;
+      std::size_t end = text.find_first_not_of("0123456789.e-", at);
+      text = text.substr(0, at) + tokens[next() % 9] + text.substr(end);
+      Built edited;
+      edited.json = nlohmann::json::parse(text, nullptr, false);
+      if (edited.json.is_discarded()) continue;
+      edited.bin.assign(b.begin() + 28 + json_len, b.end());
+      b = to_glb(edited);
+    }
+    try {
+      load_from_memory(b, "fuzz.glb", ".");
+      ++loaded;
+    } catch (const InputError& e) {
+      ++refused;
+      EXPECT_EQ(std::string(e.what()).rfind("fuzz.glb: ", 0), 0u) << e.what();
+    }
+  }
+  EXPECT_GT(refused, 100u);
+  EXPECT_GT(loaded, 10u);
+}
+
+}  // namespace
+}  // namespace rotclean

@@ -89,17 +89,21 @@ void expect_same_meshes(const Document& a, const Document& b) {
       for (const auto& [name, index] : pa.attributes)
         EXPECT_EQ(accessor_bytes(a, index), accessor_bytes(b, pb.attributes.at(name)))
             << "mesh " << m << " " << name;
-      if (pa.indices >= 0) EXPECT_EQ(accessor_bytes(a, pa.indices), accessor_bytes(b, pb.indices));
+      if (pa.indices >= 0) {
+        EXPECT_EQ(accessor_bytes(a, pa.indices), accessor_bytes(b, pb.indices));
+      }
       ASSERT_EQ(pa.targets.size(), pb.targets.size());
     }
   }
   const auto& sa = a.source->model.skins;
   const auto& sb = b.source->model.skins;
   ASSERT_EQ(sa.size(), sb.size());
-  for (std::size_t s = 0; s < sa.size(); ++s)
-    if (sa[s].inverseBindMatrices >= 0)
+  for (std::size_t s = 0; s < sa.size(); ++s) {
+    if (sa[s].inverseBindMatrices >= 0) {
       EXPECT_EQ(accessor_bytes(a, sa[s].inverseBindMatrices),
                 accessor_bytes(b, sb[s].inverseBindMatrices));
+    }
+  }
   ASSERT_EQ(a.nodes.size(), b.nodes.size());
   for (std::size_t n = 0; n < a.nodes.size(); ++n) {
     EXPECT_EQ(a.nodes[n].name, b.nodes[n].name);
@@ -375,6 +379,62 @@ TEST(GltfWrite, UnknownJsonIsPreserved) {
             b.json["animations"][0]["samplers"][1]["extras"]);
 }
 
+TEST(GltfWrite, SkippedChannelsAreKeptWithTheirData) {
+  TempDir dir;
+  Built b = build(every_form(false));
+  // A KHR_animation_pointer channel on its own sampler (a copy of sampler 2's accessors).
+  json& anim = b.json["animations"][0];
+  json sampler = anim["samplers"][2];
+  anim["samplers"].push_back(sampler);
+  anim["channels"].push_back(
+      {{"sampler", anim["samplers"].size() - 1},
+       {"target",
+        {{"path", "pointer"},
+         {"extensions", {{"KHR_animation_pointer", {{"pointer", "/nodes/2/rotation"}}}}}}}});
+  b.json["extensionsUsed"] = {"KHR_animation_pointer"};
+  Document doc = load(save(b, dir / "in.glb"));
+  ASSERT_EQ(doc.animations[0].channels.size(), 5u);  // the pointer channel is not ours
+  write(doc, dir / "out.glb");
+  Document back = load(dir / "out.glb");
+  const json& ch = back.source->json["animations"][0]["channels"].back();
+  EXPECT_EQ(ch["target"], anim["channels"].back()["target"]);
+  const json& s = back.source->json["animations"][0]["samplers"][ch["sampler"].get<std::size_t>()];
+  EXPECT_EQ(accessor_bytes(back, s["output"].get<int>()),
+            accessor_bytes(doc, sampler["output"].get<int>()));
+  EXPECT_EQ(accessor_bytes(back, s["input"].get<int>()),
+            accessor_bytes(doc, sampler["input"].get<int>()));
+  expect_same_animation_data(doc, back);
+}
+
+TEST(GltfWrite, RepairedInputsAreWrittenCorrectly) {
+  TempDir dir;
+  Rig rig = chain(2);
+  ChannelSpec r = rotation(1, {0, 1, 1, 2},
+                           {rot_xyzw({0, 0, 1}, 0), rot_xyzw({0, 0, 1}, 10),
+                            rot_xyzw({0, 0, 1}, 80), rot_xyzw({0, 0, 1}, 90)});
+  r.input.min_max = false;
+  r.input.stride = 8;
+  ChannelSpec t;
+  t.node = 0;
+  t.path = "translation";
+  t.shared_input = 0;
+  t.values = flat3({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}});
+  rig.animations = {{"jump", {r, t}}};
+  Document doc = load(save(build(rig), dir / "in.gltf"));
+  EXPECT_EQ(doc.repairs.duplicate_times, 1u);
+  EXPECT_EQ(doc.repairs.min_max_fixed, 1u);
+  EXPECT_EQ(doc.repairs.strided_accessors, 1u);
+  write(doc, dir / "out.glb");
+  ValidatorResult v = validate(dir / "out.glb");
+  EXPECT_EQ(v.errors, 0) << v.raw;
+  Document back = load(dir / "out.glb");
+  EXPECT_TRUE(back.warnings.empty());
+  const Animation& a = back.animations[0];
+  EXPECT_EQ(a.rotations[0].track.times, doc.animations[0].rotations[0].track.times);
+  EXPECT_EQ(a.translations[0].track.times, doc.animations[0].rotations[0].track.times);
+  EXPECT_EQ(a.channels[0].input_accessor, a.channels[1].input_accessor);  // still shared
+}
+
 TEST(GltfWrite, FailuresAreCleanAndLeaveNothing) {
   TempDir dir;
   Document doc = load(save(build(every_form(false)), dir / "in.glb"));
@@ -383,6 +443,11 @@ TEST(GltfWrite, FailuresAreCleanAndLeaveNothing) {
   // A folder nobody can create files in, not even root.
   EXPECT_THROW(write(doc, "/proc/rotclean-test.glb"), OutputError);
   EXPECT_THROW(write(doc, "/proc/rotclean-test.gltf"), OutputError);
+}
+
+TEST(GltfWrite, ReadOnlyFolderIsACleanOutputError) {
+  TempDir dir;
+  Document doc = load(save(build(every_form(false)), dir / "in.glb"));
   fs::create_directory(dir / "ro");
   ::chmod((dir / "ro").c_str(), 0555);
   if (::access((dir / "ro").c_str(), W_OK) == 0) {
