@@ -141,9 +141,10 @@ Asset read_self_contained(const fs::path& file) {
       if (!img.contains("uri")) continue;
       std::string uri = img["uri"];
       Bytes bytes = uri.rfind("data:", 0) == 0 ? data_uri_bytes(uri) : read_file(base / uri);
-      std::string mime = uri.find(".jpg") != std::string::npos || uri.find("jpeg") != std::string::npos
-                             ? "image/jpeg"
-                             : "image/png";
+      std::string mime =
+          uri.find(".jpg") != std::string::npos || uri.find("jpeg") != std::string::npos
+              ? "image/jpeg"
+              : "image/png";
       img.erase("uri");
       img["mimeType"] = mime;
       img["bufferView"] = j["bufferViews"].size();
@@ -186,8 +187,8 @@ int component_count(const std::string& type) {
 std::size_t element_offset(const Asset& asset, int a, std::size_t i) {
   const json& acc = asset.json["accessors"].at(a);
   const json& view = asset.json["bufferViews"].at(acc.at("bufferView").get<int>());
-  std::size_t elem = static_cast<std::size_t>(component_size(acc["componentType"]) *
-                                              component_count(acc["type"]));
+  std::size_t elem =
+      static_cast<std::size_t>(component_size(acc["componentType"]) * component_count(acc["type"]));
   std::size_t stride = view.value("byteStride", elem);
   return view.value("byteOffset", std::size_t{0}) + acc.value("byteOffset", std::size_t{0}) +
          i * stride;

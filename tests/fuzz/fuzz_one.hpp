@@ -4,10 +4,10 @@
 //
 // load (as .glb when the bytes start with the GLB magic, else as .gltf JSON) -> clean_document ->
 // write_glb_to_memory -> load the output (strictly) -> clean it again. An InputError from the first
-// load or from cleaning is the expected refusal of a malformed file. Anything else is a bug: another
-// exception type escaping (std::bad_alloc for an absurd declared size, std::out_of_range, a JSON
-// library exception), an InputError on rotclean's own output, or an output that is not strictly
-// valid (it must need no repair: sorted unique times, min/max present, unit quaternions).
+// load or from cleaning is the expected refusal of a malformed file. Anything else is a bug:
+// another exception type escaping (std::bad_alloc for an absurd declared size, std::out_of_range, a
+// JSON library exception), an InputError on rotclean's own output, or an output that is not
+// strictly valid (it must need no repair: sorted unique times, min/max present, unit quaternions).
 #pragma once
 #include <cmath>
 #include <cstdint>
