@@ -92,15 +92,21 @@ std::vector<NodeError> measure(const Skeleton& skeleton, const Animation& anim,
   const std::vector<float> grid = dense_grid(anim, reference, candidate, options);
   const double shell = options.shell_mm / 1000.0;  // scene units are metres
 
-  std::vector<bool> has_rotation(n, false);
-  for (const RotationChannel& ch : anim.rotations)
-    if (ch.node >= 0 && std::size_t(ch.node) < n) has_rotation[ch.node] = true;
+  const bool same_blend = options.reference_blend == options.candidate_blend;
+  // has_rotation: the node has a rotation channel (its local angle is reported); differs: the
+  // candidate may play it differently (otherwise its angle is 0 and need not be computed).
+  std::vector<bool> has_rotation(n, false), differs(n, false);
+  for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
+    const int node = anim.rotations[i].node;
+    if (node < 0 || std::size_t(node) >= n) continue;
+    has_rotation[node] = true;
+    if (candidate_track(candidate, i) || !same_blend) differs[node] = true;
+  }
   std::vector<double> angle_sum(n, 0.0);
   std::vector<double> worst_angle_time(n, 0.0);
 
   Pose ref = rest_pose(skeleton), cand = ref;
   std::vector<glm::dmat4> world_ref(n), world_cand(n);
-  const bool same_blend = options.reference_blend == options.candidate_blend;
   for (float t : grid) {
     pose_at(skeleton, anim, reference, t, options.reference_blend, ref);
     cand.rotation = ref.rotation;  // same sizes: copies without allocating
@@ -125,7 +131,7 @@ std::vector<NodeError> measure(const Skeleton& skeleton, const Animation& anim,
         e.max_object_mm = mm;
         e.worst_time = t;
       }
-      if (has_rotation[j]) {
+      if (differs[j]) {
         // Pose rotations are float samples widened to double: narrowing them back is exact.
         const double deg = angle_deg(glm::quat(ref.rotation[j]), glm::quat(cand.rotation[j]));
         angle_sum[j] += deg;

@@ -120,15 +120,24 @@ double angle_between(const Q4& a, const Q4& b) {
 
 Q4 normalized(Q4 q) {
   const double n = norm(q);
-  if (n > 0)
-    for (double& c : q.c) c /= n;
+  if (n > 0) {
+    const double inv = 1.0 / n;
+    for (double& c : q.c) c *= inv;
+  }
   return q;
 }
 
-// q / |q| for any finite q, however small (zero stays zero).
+// q / |q| for any finite q, however small (zero stays zero). Squares of float components cannot
+// under- or overflow in double (float's range is 1e-45 .. 3e38), so the power-of-two rescaling is
+// a guard for doubles from elsewhere and is skipped in the common case.
 Q4 unit(Q4 q) {
-  if (q.c[0] == 0 && q.c[1] == 0 && q.c[2] == 0 && q.c[3] == 0) return q;
-  scale_to_unit_range(q);
+  const double n2 = dot(q, q);
+  if (n2 == 0) {
+    if (q.c[0] == 0 && q.c[1] == 0 && q.c[2] == 0 && q.c[3] == 0) return q;
+    scale_to_unit_range(q);
+  } else if (n2 < 1e-280 || n2 > 1e280) {
+    scale_to_unit_range(q);
+  }
   return normalized(q);
 }
 
