@@ -6,8 +6,9 @@
 //
 // usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM]
 // Prints one JSON object: {"animations": [{name, index, duration, max_object_mm, max_angle_deg,
-// worst_node, worst_time}], "max_object_mm", "max_angle_deg"}. Nodes are matched by glTF node
-// index, animations by name (else index). Exit 2 on usage or load errors.
+// worst_node, worst_time}], "max_object_mm", "max_angle_deg"}. Nodes are matched by scene
+// traversal order (worst_node is that order), animations by name (else index).
+// Exit 2 on usage or load errors.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { readFile } from 'node:fs/promises';
@@ -59,12 +60,12 @@ async function load(file) {
   return new Promise((resolve, reject) => loader.parse(data, '', resolve, reject));
 }
 
+// Nodes are paired by scene traversal order (both files have the same hierarchy). three's
+// parser.associations cannot be used for this: meshes that share one glTF mesh share one entry.
 function nodeMap(gltf) {
   const byIndex = new Map();
-  gltf.scene.traverse((o) => {
-    const a = gltf.parser.associations.get(o);
-    if (a && a.nodes !== undefined && !byIndex.has(a.nodes)) byIndex.set(a.nodes, o);
-  });
+  let i = 0;
+  gltf.scene.traverse((o) => { byIndex.set(i++, o); });
   return byIndex;
 }
 
@@ -116,12 +117,13 @@ for (let ai = 0; ai < a.animations.length; ++ai) {
         const mm = pa.distanceTo(pb) * 1000;
         if (mm > entry.max_object_mm) { entry.max_object_mm = mm; entry.worst_node = index; entry.worst_time = t; }
       }
-      // 2 acos|dot| in a form that stays accurate near zero: 2 atan2(|a - s b|, |a + s b|).
+      // 2 acos|dot| in a form that stays accurate near zero: |a - s b| = 2 sin(angle / 4) and
+      // |a + s b| = 2 cos(angle / 4) for unit quaternions, so angle = 4 atan2(|a - s b|, |a + s b|).
       const qa = oa.quaternion, qb = ob.quaternion;
       const s = qa.dot(qb) < 0 ? -1 : 1;
       const dm = Math.hypot(qa.x - s * qb.x, qa.y - s * qb.y, qa.z - s * qb.z, qa.w - s * qb.w);
       const dp = Math.hypot(qa.x + s * qb.x, qa.y + s * qb.y, qa.z + s * qb.z, qa.w + s * qb.w);
-      const deg = (2 * Math.atan2(dm, dp) * 180) / Math.PI;
+      const deg = (4 * Math.atan2(dm, dp) * 180) / Math.PI;
       if (deg > entry.max_angle_deg) entry.max_angle_deg = deg;
     }
   }

@@ -1,0 +1,88 @@
+// A real web player as the judge: three.js's GLTFLoader + AnimationMixer play each cleaned rig
+// against its original (tools/threejs/compare.mjs), and the error three.js sees must be what
+// rotclean's report claims. Independent of rotclean's own sampling, FK and metric code.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <fstream>
+
+#include "test_util.hpp"
+
+namespace rotclean::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Rig {
+  const char* file;
+};
+
+const Rig kRigs[] = {
+    {"CesiumMan/CesiumMan.glb"},       {"Fox/Fox.glb"},
+    {"RiggedFigure/RiggedFigure.glb"}, {"RiggedSimple/RiggedSimple.glb"},
+    {"InterpolationTest/InterpolationTest.glb"}, {"RecursiveSkeletons/RecursiveSkeletons.glb"},
+    {"SimpleSkin/SimpleSkin.gltf"},    {"AnimatedCube/AnimatedCube.gltf"},
+    {"BoxAnimated/BoxAnimated.gltf"},
+};
+
+fs::path compare_script() { return fs::path(ROTCLEAN_VALIDATOR).parent_path().parent_path() / "threejs" / "compare.mjs"; }
+
+nlohmann::json three_compare(const fs::path& a, const fs::path& b) {
+  RunResult r = run({"node", compare_script().string(), a.string(), b.string(), "--rate", "1000"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out, nullptr, false);
+  EXPECT_FALSE(j.is_discarded()) << r.out << r.err;
+  return j;
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in, nullptr, false);
+}
+
+class ThreePlayback : public ::testing::TestWithParam<Rig> {};
+
+// --rate source only normalizes and fixes signs: three.js must play the output exactly as the
+// original (float noise only), and the report must say so.
+TEST_P(ThreePlayback, SourceRateIsInvisibleToThreeJs) {
+  TempDir tmp;
+  fs::path in = testdata(GetParam().file);
+  fs::path out = tmp / ("out" + in.extension().string());
+  fs::path report = tmp / "report.json";
+  RunResult r = run_cli({"clean", in.string(), "-o", out.string(), "--rate", "source", "--report",
+                         report.string(), "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto three = three_compare(in, out);
+  EXPECT_LE(three["max_object_mm"].get<double>(), 0.01) << three.dump();
+  EXPECT_LE(three["max_angle_deg"].get<double>(), 0.001) << three.dump();
+  auto rep = read_json(report);
+  ASSERT_FALSE(rep.is_discarded());
+  EXPECT_LE(rep["totals"]["max_object_mm"].get<double>(), 0.01);
+}
+
+// Resampled at 30 Hz the output really differs; the report's max object-space error must be the
+// one three.js measures on a 1 kHz grid (within 5% or 0.005 mm: the grids differ).
+TEST_P(ThreePlayback, ResampledErrorMatchesWhatThreeJsSees) {
+  TempDir tmp;
+  fs::path in = testdata(GetParam().file);
+  fs::path out = tmp / "out.glb";
+  fs::path report = tmp / "report.json";
+  RunResult r = run_cli({"clean", in.string(), "-o", out.string(), "--rate", "30", "--report",
+                         report.string(), "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto three = three_compare(in, out);
+  auto rep = read_json(report);
+  ASSERT_FALSE(rep.is_discarded());
+  double claimed = rep["totals"]["max_object_mm"].get<double>();
+  double seen = three["max_object_mm"].get<double>();
+  EXPECT_NEAR(claimed, seen, std::max(0.005, 0.05 * seen)) << three.dump();
+}
+
+INSTANTIATE_TEST_SUITE_P(Rigs, ThreePlayback, ::testing::ValuesIn(kRigs),
+                         [](const auto& info) {
+                           std::string n = fs::path(info.param.file).stem().string();
+                           return n;
+                         });
+
+}  // namespace
+}  // namespace rotclean::test
