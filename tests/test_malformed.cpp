@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdlib>
 #include <iostream>
 #include <map>
 #include <set>
@@ -87,6 +88,11 @@ TEST_P(MalformedSuite, InProcessEveryCaseRefusedOrCleaned) {
   for (const BadCase& c : cases) {
     ++per_class[c.cls];
     std::string problem = check_in_process(c, rig.parent_path());
+    // ROTCLEAN_MALFORMED_DUMP=DIR saves every failing case there, e.g. for tests/regress/.
+    if (const char* dump = std::getenv("ROTCLEAN_MALFORMED_DUMP"); dump && !problem.empty())
+      write_bytes(
+          fs::path(dump) / (rig.stem().string() + "-" + c.name + (c.gltf_text ? ".gltf" : ".glb")),
+          c.bytes);
     EXPECT_EQ(problem, "") << rig.filename() << " case " << c.name << " (" << c.cls << ")";
   }
   std::ostringstream summary;

@@ -183,6 +183,8 @@ json canonical(const Loaded& l) {
         const bool rotation = ch["target"].value("path", "") == "rotation";
         json cs = {{"interpolation", s.value("interpolation", "LINEAR")},
                    {"input", canon_accessor(l, s["input"], false)}};
+        // A rewritten track gets fresh accessors (DESIGN.md): their names do not carry over.
+        if (rotation) cs["input"].erase("name");
         // Rotation outputs are rewritten (normalized, sign-continuous, float): only their key
         // count is invariant here; their values are compared numerically elsewhere.
         cs["output"] = rotation ? json{{"count", l.j["accessors"][s["output"].get<int>()]["count"]}}
