@@ -7,6 +7,8 @@ pkgs=(cmake g++ pkg-config libtinygltf-dev libglm-dev libeigen3-dev libgtest-dev
       libbenchmark-dev libcli11-dev nlohmann-json3-dev libstb-dev libmeshoptimizer-dev nodejs npm)
 missing=()
 for p in "${pkgs[@]}"; do
+  # nodejs builds from other sources (e.g. NodeSource) bundle npm and conflict with Debian's npm.
+  if [ "$p" = npm ] && command -v npm > /dev/null; then continue; fi
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if ((${#missing[@]})); then
