@@ -186,12 +186,13 @@ CompressedTrack compress_track(std::span<const float> times, std::span<const glm
   for (Encoding enc : candidates) {
     // A forced mode stops at the first encoding that fits; Auto compares them all.
     if (best && options.mode != QuantizeMode::Auto) break;
+    // Reduction leaves room for the encoding's worst case; a budget below it still lets the
+    // encoding try every key unreduced (the code search often does better than its bound).
     const double bound = quantization_error_bound(enc);
-    if (enc != Encoding::Float && bound >= budget) continue;
     ReduceResult r;
     if (options.reduce_keys) {
       ReduceOptions ro = options.reduce;
-      ro.tolerance_rad = budget - bound;
+      ro.tolerance_rad = std::max(0.0, budget - bound);
       r = reduce(times, values, ro);
     } else {
       r.times.assign(times.begin(), times.end());

@@ -79,7 +79,8 @@ QuantizedTrack choose_encoding(std::span<const glm::quat> values, QuantizeMode m
 // Reduction and quantization of one track within one budget, the way the pipeline runs them.
 // Quantization error counts in the budget, and the two compete for it: bytes leave room for
 // fewer removed keys than shorts. For each encoding the mode allows, reduce within the budget
-// less that encoding's bound, quantize, and keep the candidate only if its decoded keys, played
+// less that encoding's bound (nothing when the bound exceeds the budget), quantize, and keep the
+// candidate only if its decoded keys, played
 // against the source on the dense grid (max_angle_error, with the player asked), fit the whole
 // budget; the smallest output wins (values plus float times: 4 + 4, 8 or 16 bytes per key).
 struct CompressOptions {
