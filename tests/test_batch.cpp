@@ -221,6 +221,7 @@ TEST(Batch, ShardsPartitionTheListExactly) {
   TempDir t;
   make_library(t / "in");
   // More files, so that three shards all have some.
+  fs::create_directories(t / "in" / "copies");
   for (int i = 0; i < 12; ++i)
     fs::copy_file(testdata("RiggedSimple/RiggedSimple.glb"),
                   t / "in" / ("copies/c" + std::to_string(i) + ".glb"), fs::copy_options::none);
@@ -244,6 +245,7 @@ TEST(Batch, ShardsPartitionTheListExactly) {
     seen.insert(shard.begin(), shard.end());
     // The shard depends on the relative path only: the same library elsewhere splits the same.
     if (k == 2) {
+      fs::create_directories(t / "elsewhere");
       fs::copy(t / "in", t / "elsewhere" / "lib", fs::copy_options::recursive);
       EXPECT_EQ(list(t / "elsewhere" / "lib", "2/3"), shard);
     }
