@@ -87,10 +87,10 @@ long rss_budget_kb(std::size_t file_bytes) {
 #if __has_feature(address_sanitizer)
   constexpr long fixed_kb = 512 * 1024;
 #else
-  constexpr long fixed_kb = 64 * 1024;
+  constexpr long fixed_kb = 128 * 1024;
 #endif
 #else
-  constexpr long fixed_kb = 64 * 1024;
+  constexpr long fixed_kb = 128 * 1024;
 #endif
   return fixed_kb + 8 * static_cast<long>(file_bytes / 1024);
 }

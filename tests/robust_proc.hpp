@@ -29,7 +29,7 @@ ChildResult run_child(const std::vector<std::string>& argv, const ChildSetup& se
 pid_t start_child(const std::vector<std::string>& argv);
 
 // Peak RSS the CLI may use for an input of `file_bytes`: a fixed allowance for the process plus
-// a small multiple of the file size. Sanitizer builds carry shadow memory and quarantine, so
+// a small multiple of the file size (the CLI alone peaks near 68 MB on an empty file). Sanitizer builds carry shadow memory and quarantine, so
 // they get a larger fixed allowance.
 long rss_budget_kb(std::size_t file_bytes);
 

@@ -234,11 +234,12 @@ TEST_P(RepairSuite, RepairedWithWarningRefusedWhenStrict) {
     }
     EXPECT_TRUE(refused) << where << ": --strict accepted a repairable rule break";
 
-    // Through the command line: exit 0, a warning naming the repair, a validator-clean output.
+    // Through the command line: exit 0, a warning naming the repair (not --quiet, which silences
+    // warnings), a validator-clean output.
     Workspace ws(c, rig);
     const fs::path out = ws.dir / "out.glb";
     ChildResult r =
-        run_child({cli_path().string(), "clean", ws.input.string(), "-o", out.string(), "--quiet"});
+        run_child({cli_path().string(), "clean", ws.input.string(), "-o", out.string()});
     EXPECT_EQ(r.signal, 0) << where;
     EXPECT_EQ(r.exit_code, 0) << where << "\n" << r.err;
     EXPECT_NE(lower(r.err).find("warning"), std::string::npos) << where << ": stderr: " << r.err;
