@@ -4,7 +4,10 @@
 // local +-x, +-y, +-z axes; the error is their largest displacement in model space, in mm. Also
 // reports the largest local rotation angle (degrees) between matching nodes.
 //
-// usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM]
+// usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM] [--normalize]
+// --normalize: normalize every node's quaternion after the mixer sets it, as engines that
+// renormalize do (three.js itself plays slightly non-unit source keys as they are, which scales
+// the joint's matrix by |q|^2 — a difference in the source, not a rotation error).
 // Prints one JSON object: {"animations": [{name, index, duration, max_object_mm, max_angle_deg,
 // worst_node, worst_time}], "max_object_mm", "max_angle_deg"}. Nodes are matched by scene
 // traversal order (worst_node is that order), animations by name (else index).
@@ -23,9 +26,11 @@ const args = process.argv.slice(2);
 const files = [];
 let rate = 1000;
 let shellMm = 30;
+let normalize = false;
 for (let i = 0; i < args.length; ++i) {
   if (args[i] === '--rate') rate = Number(args[++i]);
   else if (args[i] === '--shell-mm') shellMm = Number(args[++i]);
+  else if (args[i] === '--normalize') normalize = true;
   else files.push(args[i]);
 }
 if (files.length !== 2 || !(rate > 0) || !(shellMm > 0)) {
@@ -101,6 +106,7 @@ for (let ai = 0; ai < a.animations.length; ++ai) {
   for (let i = 0; i <= steps; ++i) {
     const t = Math.min(duration, (i * duration) / steps);
     mixA.setTime(t); mixB.setTime(t);
+    if (normalize) for (const m of [nodesA, nodesB]) for (const o of m.values()) o.quaternion.normalize();
     a.scene.updateMatrixWorld(true); b.scene.updateMatrixWorld(true);
     for (const [index, oa] of nodesA) {
       const ob = nodesB.get(index);
