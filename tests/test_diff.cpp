@@ -289,7 +289,8 @@ TEST(Diff, RigAgainstItselfIsExactlyZero) {
 
 TEST(Diff, FiguresAreThoseOfMeasure) {
   // nlerp playback of CesiumMan's keys: diff evaluates measure instant by instant on the dense
-  // grid; measure over the whole animation must find the same maxima.
+  // grid; measure over the whole animation must find the same maxima (up to float rounding of
+  // the sampled keys: 1e-4 deg / mm absolute).
   const Document doc = load(test::testdata("CesiumMan/CesiumMan.glb"));
   DiffOptions o;
   o.modes = {DiffMode::Nlerp};
@@ -306,8 +307,8 @@ TEST(Diff, FiguresAreThoseOfMeasure) {
     double any = 0.0;
     for (const ChannelDiff& ch : md.channels) {
       const NodeError& e = errors.at(std::size_t(ch.node));
-      EXPECT_NEAR(ch.max_angle_deg, e.max_angle_deg, 1e-6 + 1e-4 * e.max_angle_deg) << ch.node_name;
-      EXPECT_NEAR(ch.max_object_mm, e.max_object_mm, 1e-6 + 1e-4 * e.max_object_mm) << ch.node_name;
+      EXPECT_NEAR(ch.max_angle_deg, e.max_angle_deg, 1e-4 + 1e-4 * e.max_angle_deg) << ch.node_name;
+      EXPECT_NEAR(ch.max_object_mm, e.max_object_mm, 1e-4 + 1e-4 * e.max_object_mm) << ch.node_name;
       any = std::max(any, ch.max_object_mm);
     }
     EXPECT_GT(any, 0.0);  // nlerp does differ on this rig

@@ -73,7 +73,7 @@ TEST(DiffCli, EveryModeAndOutputOnEveryRig) {
         const auto lint = test::run({"/usr/bin/xmllint", "--noout", (dir / "d.svg").string()});
         EXPECT_EQ(lint.exit_code, 0) << rig << "\n" << lint.err;
       }
-      EXPECT_NE(res.out.find("worst joint"), std::string::npos) << rig;
+      EXPECT_NE(res.out.find("worst node"), std::string::npos) << rig;
     }
   }
 }
