@@ -59,7 +59,7 @@ FileResult process_one(const BatchFile& file, const BatchOptions& options, const
     CleanReport report = clean_file(file.input, file.output, options.clean);
     r.totals = report.totals;
     r.has_totals = true;
-    r.warnings = report.warnings.size();
+    r.warnings = report.warnings;
     if (options.skip_unchanged)
       write_sidecar(file.output,
                     {kVersion, key, input_hash, input_content_hash(file.output), report.totals});

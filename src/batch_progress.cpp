@@ -96,6 +96,7 @@ void ProgressDisplay::finished(const FileResult& r) {
       std::fprintf(stream_, "%scleaned  %s  %.2f s  keys %zu -> %zu  max %.4g deg %.4g mm\n",
                    head.c_str(), rel.c_str(), r.seconds, r.totals.keys_in, r.totals.keys_out,
                    r.totals.max_angle_deg, r.totals.max_object_mm);
+      for (const auto& w : r.warnings) std::fprintf(stream_, "  warning: %s\n", w.c_str());
     }
     std::fflush(stream_);
   }

@@ -27,7 +27,7 @@ std::string report_line(const FileResult& r) {
     j["max_angle_deg"] = r.totals.max_angle_deg;
     j["max_object_mm"] = r.totals.max_object_mm;
   }
-  if (r.status == FileStatus::Cleaned) j["warnings"] = r.warnings;
+  if (r.status == FileStatus::Cleaned) j["warnings"] = r.warnings;  // array of strings
   j["seconds"] = r.seconds;
   return j.dump();
 }

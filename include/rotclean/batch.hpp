@@ -102,7 +102,7 @@ struct FileResult {
   std::string error;
   Totals totals;  // from the clean (or from the sidecar when skipped)
   bool has_totals = false;
-  std::size_t warnings = 0;
+  std::vector<std::string> warnings;  // the loader's / pipeline's repairs, one line each
   double seconds = 0.0;
 };
 
