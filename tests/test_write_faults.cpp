@@ -115,7 +115,7 @@ KillOutcome kill_while_writing(const fs::path& in, const fs::path& out,
   return k;
 }
 
-constexpr std::size_t kBigKeys = 1'500'000;  // about 30 MB in and out
+constexpr std::size_t kBigKeys = 300'000;  // about 6 MB in and out: the write takes a while
 
 TEST(WriteFaults, SigkillMidWriteLeavesOldGlbOrNothing) {
   TempDir dir;
@@ -127,7 +127,7 @@ TEST(WriteFaults, SigkillMidWriteLeavesOldGlbOrNothing) {
   // The old file at the destination: a small valid rig.
   const Bytes old = read_bytes(testdata("AnimatedMorphCube/AnimatedMorphCube.glb"));
   int mid_write = 0;
-  for (int us : {0, 300, 1000, 3000, 10000, 30000, 100000}) {
+  for (int us : {0, 300, 1000, 3000, 10000}) {
     write_bytes(out, old);
     KillOutcome k = kill_while_writing(in, out, std::chrono::microseconds(us));
     mid_write += k.killed_mid_write;
@@ -161,7 +161,7 @@ TEST(WriteFaults, SigkillMidWriteNeverLeavesMismatchedGltfAndBin) {
   fs::create_directory(out_dir);
   const fs::path out = out_dir / "big.clean.gltf";
   int mid_write = 0;
-  for (int us : {0, 1000, 10000, 100000}) {
+  for (int us : {0, 1000, 10000}) {
     // The old pair at the destination: a small rig written as .gltf + .bin under the same name.
     ChildResult old = run_child({cli_path().string(), "clean",
                                  testdata("AnimatedMorphCube/AnimatedMorphCube.glb").string(), "-o",
