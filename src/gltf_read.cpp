@@ -615,11 +615,10 @@ Document load(const fs::path& path, const LoadOptions& options) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(name + ": no such file");
   if (fs::is_directory(path, ec)) throw InputError(name + ": is a folder, not a glTF file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(name + ": cannot open (" + std::strerror(errno) + ")");
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                  std::istreambuf_iterator<char>());
-  if (in.bad()) throw InputError(name + ": read error");
+  std::vector<std::uint8_t> bytes;
+  std::string err;
+  if (!read_whole_file(&bytes, &err, name, nullptr))
+    throw InputError(name + ": cannot read the file" + (err.empty() ? "" : " (" + err + ")"));
   Document doc = load_impl(bytes, name, path.parent_path(), options);
   doc.path = path;
   return doc;

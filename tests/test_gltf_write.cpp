@@ -244,6 +244,32 @@ TEST(GltfWrite, RewrittenTracksGetNewAccessorsAndRemovedChannelsGo) {
   EXPECT_TRUE(fs::exists(dir / "out.bin"));
 }
 
+TEST(GltfWrite, IntegerEncodingsRoundTripAndLargeTangentsFallBackToFloat) {
+  TempDir dir;
+  Document doc = load(save(build(every_form(false)), dir / "in.glb"));
+  // Int8: the source keys of channel 2 were bytes; re-encoding gives the same bytes.
+  ASSERT_EQ(doc.animations[0].rotations[2].encoding, Encoding::Int8);
+  // A CUBICSPLINE track asked to be Int16 whose tangents exceed 1 cannot be normalized.
+  RotationChannel& cubic = doc.animations[1].rotations[0];
+  cubic.encoding = Encoding::Int16;
+  cubic.track.out_tangents[0] = glm::quat(0, 2.5f, 0, 0);
+  write(doc, dir / "out.glb");
+  Document back = load(dir / "out.glb");
+  EXPECT_EQ(back.animations[0].rotations[2].encoding, Encoding::Int8);
+  EXPECT_EQ(back.animations[0].rotations[2].track.values,
+            doc.animations[0].rotations[2].track.values);
+  EXPECT_EQ(back.animations[1].rotations[0].encoding, Encoding::Float);
+  EXPECT_EQ(back.animations[1].rotations[0].track.out_tangents[0], glm::quat(0, 2.5f, 0, 0));
+  // Int16 with in-range tangents stays Int16 and decodes to round(c * 32767) / 32767.
+  cubic.track.out_tangents[0] = glm::quat(0, 0.25f, 0, 0);
+  write(doc, dir / "out.glb");
+  back = load(dir / "out.glb");
+  EXPECT_EQ(back.animations[1].rotations[0].encoding, Encoding::Int16);
+  EXPECT_EQ(back.animations[1].rotations[0].track.out_tangents[0].x, 8192.0f / 32767.0f);
+  ValidatorResult v = validate(dir / "out.glb");
+  EXPECT_EQ(v.errors, 0) << v.raw;
+}
+
 // The bundled rigs: validator-clean outputs (no error code the input lacked), data kept.
 class RealRig : public ::testing::TestWithParam<const char*> {};
 
