@@ -7,7 +7,7 @@
 # library is instrumented too), seeds the corpus with the rigs in testdata/ (symlinks, no copies)
 # and runs for SECONDS. Fails (non-zero exit) on any crash, leak, timeout, out-of-memory or
 # sanitizer report; the offending input is saved under build-fuzz/artifacts/ — copy it into
-# tests/regress/ (see docs/robustness.md) once the bug is fixed, so the test suite replays it.
+# tests/regress/ (see README.md, "Robustness") once the bug is fixed, so the test suite replays it.
 #
 # Environment: FUZZ_JOBS (build parallelism, default 2), FUZZ_ARGS (extra libFuzzer flags).
 set -euo pipefail
