@@ -95,8 +95,7 @@ Bytes pack_glb(const json& j, const Bytes& bin) {
   pad4(js, ' ');
   Bytes b = bin;
   pad4(b, 0);
-  Bytes out;
-  out.insert(out.end(), {'g', 'l', 'T', 'F'});
+  Bytes out{'g', 'l', 'T', 'F'};
   put32(out, 2);
   put32(out, static_cast<std::uint32_t>(12 + 8 + js.size() + (b.empty() ? 0 : 8 + b.size())));
   put32(out, static_cast<std::uint32_t>(js.size()));
