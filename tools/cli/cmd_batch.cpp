@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "clean_flags.hpp"
 #include "commands.hpp"
 #include "rotclean/batch.hpp"
 #include "rotclean/error.hpp"
@@ -55,22 +56,8 @@ struct BatchArgs {
   bool list = false;
   std::string progress = "auto";
   std::string format = "same";
-  // The clean options, mirroring `rotclean clean`'s flags (tools/cli/cmd_clean.cpp).
-  std::string rate = "source";
-  std::string interp = "slerp";
-  bool strict = false;
-  double shell_mm = 30.0;
+  CleanFlags clean;  // the options of `rotclean clean`, applied to every file
 };
-
-// "source" -> nullopt; a positive finite number of Hz -> that number (as `clean --rate`).
-std::optional<double> parse_rate(const std::string& text) {
-  if (text == "source") return std::nullopt;
-  char* end = nullptr;
-  const double hz = std::strtod(text.c_str(), &end);
-  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(hz) || hz <= 0.0)
-    throw UsageError("--rate takes a positive number of Hz or 'source', not '" + text + "'");
-  return hz;
-}
 
 std::vector<std::filesystem::path> read_list(const std::string& source, bool null_separated) {
   std::ifstream file;
@@ -101,10 +88,7 @@ int run_batch_command(const BatchArgs& args) {
   options.jobs = args.jobs;
   options.skip_unchanged = args.skip_unchanged;
   options.shard = parse_shard(args.shard);
-  options.clean.rate_hz = parse_rate(args.rate);
-  options.clean.interp = args.interp == "nlerp" ? Blend::Nlerp : Blend::Slerp;
-  options.clean.strict = args.strict;
-  options.clean.shell_mm = args.shell_mm;
+  options.clean = to_clean_options(args.clean);
   options.report = args.report;
   options.progress = args.quiet                 ? Progress::Quiet
                      : args.progress == "bar"   ? Progress::Bar
@@ -173,33 +157,7 @@ CLI::App* add_batch_command(CLI::App& app, Handler& handler) {
       ->check(CLI::IsMember({"same", "glb", "gltf"}));
 
   // The options of `rotclean clean`, applied to every file.
-  cmd->add_option("--rate", args->rate,
-                  "Resample LINEAR and CUBICSPLINE rotation tracks at HZ keys per second, or "
-                  "keep the source key times ('source')")
-      ->default_str("source")
-      ->type_name("HZ|source")
-      ->check(CLI::Validator(
-          [](std::string& value) -> std::string {
-            try {
-              parse_rate(value);
-            } catch (const UsageError& e) {
-              return e.what();
-            }
-            return {};
-          },
-          "HZ|source"));
-  cmd->add_option("--interp", args->interp,
-                  "How the resampler blends LINEAR source keys: slerp (what glTF players do) or "
-                  "nlerp")
-      ->default_str("slerp")
-      ->check(CLI::IsMember({"slerp", "nlerp"}));
-  cmd->add_flag("--strict", args->strict,
-                "Refuse repairable rule breaks (non-unit keys, byteStride, bad min/max, "
-                "duplicate times) instead of repairing them");
-  cmd->add_option("--shell-mm", args->shell_mm,
-                  "Virtual vertex distance for the object-space error, in millimetres")
-      ->default_str("30")
-      ->check(CLI::PositiveNumber);
+  add_clean_flags(cmd, args->clean);
 
   cmd->callback([&handler, args] { handler = [args] { return run_batch_command(*args); }; });
   return cmd;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "cli_util.hpp"
+#include "clean_flags.hpp"
 #include "commands.hpp"
 #include "rotclean/diff.hpp"
 #include "rotclean/diff_svg.hpp"
@@ -30,15 +31,6 @@ struct DiffArgs {
   std::string svg;
   bool quiet = false;
 };
-
-std::optional<double> parse_rate(const std::string& text) {
-  if (text == "source") return std::nullopt;
-  char* end = nullptr;
-  const double hz = std::strtod(text.c_str(), &end);
-  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(hz) || hz <= 0.0)
-    throw UsageError("--rate takes a positive number of Hz or 'source', not '" + text + "'");
-  return hz;
-}
 
 // An output that would overwrite an input is a usage error, not a silent loss.
 void refuse_overwrite(const std::string& out, const DiffArgs& args, const char* flag) {
@@ -122,16 +114,7 @@ CLI::App* add_diff_command(CLI::App& app, Handler& handler) {
                                "'source' plays A's own keys")
                    ->default_str("source")
                    ->type_name("HZ|source")
-                   ->check(CLI::Validator(
-                       [](std::string& value) -> std::string {
-                         try {
-                           parse_rate(value);
-                         } catch (const UsageError& e) {
-                           return e.what();
-                         }
-                         return {};
-                       },
-                       "HZ|source"));
+                   ->check(rate_validator());
   cmd->add_option("--shell-mm", args->shell_mm,
                   "Virtual vertex distance for the object-space error, in millimetres")
       ->default_str("30")
