@@ -62,6 +62,10 @@ struct RotationChannel {
   std::size_t source_keys = 0;
   RotationTrack track;  // what the writer emits; the loader fills it with the decoded source
   Encoding encoding = Encoding::Float;  // how the writer stores the outputs
+  // With WriteOptions::meshopt and encoding Int16: > 0 stores the outputs with
+  // EXT_meshopt_compression's QUATERNION filter at this many bits (4..16); track.values are
+  // then the keys to encode, and players read meshopt_quat_roundtrip(values, bits). 0: no filter.
+  int meshopt_bits = 0;
   bool remove = false;                  // the writer drops this channel (e.g. --drop-rest)
 };
 
