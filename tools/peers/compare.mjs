@@ -5,8 +5,8 @@
 // (meshopt-compressed bufferViews by their compressed byteLength), the ratio of those bytes to
 // `gltfpack -af 0`'s (keeps the key times) and to `gltf-transform resample`'s, the max
 // object-space error in mm as `rotclean diff ORIGINAL OUTPUT` measures it (two-file mode, 30 mm
-// shell, every key of both files plus 4 points between consecutive keys), and the Khronos
-// validator's error count on the output.
+// shell, every key of both files plus 4 points between consecutive keys, and a 1 kHz grid when
+// diff offers --grid-hz), and the Khronos validator's error count on the output.
 //
 // Peers: gltfpack (npm, WASM build) and @gltf-transform/cli, from tools/peers/node_modules
 // (`npm ci --prefix tools/peers`) or else from PATH; a peer that is not installed is skipped
@@ -45,6 +45,8 @@ for (let i = 0; i < argv.length; ++i) {
   } else rigArgs.push(argv[i]);
 }
 
+const work = keepDir ? (mkdirSync(keepDir, { recursive: true }), path.resolve(keepDir)) : mkdtempSync(path.join(os.tmpdir(), 'rotclean-peers-'));
+
 // ---- tools ------------------------------------------------------------------------------------
 function run(cmd, args, opts = {}) {
   const r = spawnSync(cmd, args, { encoding: 'utf8', timeout: TIMEOUT_MS, maxBuffer: 64 << 20, ...opts });
@@ -54,6 +56,8 @@ function run(cmd, args, opts = {}) {
 
 // The first line that says something (skips blank lines and bare usage banners).
 function firstLine(text) {
+  // Temp paths say nothing the row does not: keep the file names.
+  text = text.split(work + path.sep).join('');
   const lines = text.split('\n').map((l) => l.trim()).filter(Boolean);
   return lines.find((l) => /error|fail|unknown|invalid|cannot|not /i.test(l)) ?? lines[0] ?? '(no message)';
 }
@@ -81,6 +85,12 @@ const versions = {
   gltfpack: gltfpack ? versionOf(gltfpack, ['-v']) : null,
   'gltf-transform': gltfTransform ? versionOf(gltfTransform, ['--version']) : null,
 };
+
+// diff's two-file grid is every key of both files plus 4 points between consecutive times; when
+// this rotclean's diff offers a uniform grid too (--grid-hz), the error is also sampled at 1 kHz.
+const diffHelp = existsSync(rotclean) ? run(rotclean, ['diff', '--help']) : { stdout: '' };
+const gridArgs = /--grid-hz\b/.test(diffHelp.stdout) ? ['--grid-hz', '1000'] : [];
+const gridText = 'every key of both + 4 points between' + (gridArgs.length ? ', and a 1 kHz grid' : ' (this diff has no --grid-hz: no 1 kHz grid)');
 
 // What each tool row runs: in, out -> [binary, args], or null when the tool is missing.
 const VARIANTS = [
@@ -156,7 +166,7 @@ function measure(orig, origJson, out) {
   }
   if (existsSync(rotclean)) {
     const jf = out + '.diff.json';
-    const d = run(rotclean, ['diff', orig, out, '--json', jf, '-q']);
+    const d = run(rotclean, ['diff', orig, out, '--json', jf, '-q', ...gridArgs]);
     if (!d.ok || !existsSync(jf)) r.diff_note = `diff failed: ${firstLine(d.stderr + d.stdout)}`;
     else {
       const dj = JSON.parse(readFileSync(jf, 'utf8'));
@@ -246,7 +256,6 @@ function defaultRigs() {
   return rigs;
 }
 
-const work = keepDir ? (mkdirSync(keepDir, { recursive: true }), path.resolve(keepDir)) : mkdtempSync(path.join(os.tmpdir(), 'rotclean-peers-'));
 const rigs = rigArgs.length ? rigArgs.map((r) => path.resolve(r)) : defaultRigs();
 const results = [];
 const skipped = [];
@@ -348,6 +357,8 @@ function printRig(rig) {
     if (rot?.shared_compressed_views) notes.push(`${rot.shared_compressed_views} compressed view(s) shared with other data`);
     const missing = r.structural.filter((s) => /missing in B \(compared with B's rest/.test(s)).length;
     if (missing) notes.push(`${missing} track(s) dropped (compared with rest)`);
+    const ranges = r.structural.filter((s) => /: time range /.test(s)).length;
+    if (ranges) notes.push(`time range changed in ${ranges} animation(s)`);
     if (r.validator?.errors) notes.push(Object.keys(r.validator.codes ?? {}).join(','));
     console.log(pad(r.label, 26) + pad(rot?.rotation_keys ?? '-', 7, true) + pad(rot?.rotation_bytes ?? '-', 11, true) +
       pad(rot?.compressed ?? '-', 7, true) + pad(ratio(rot?.rotation_bytes, af0), 7, true) +
@@ -396,6 +407,6 @@ function printSummary() {
   console.log(`targets met on ${met} of ${total} rig(s)`);
   if (skipped.length) console.log('skipped: ' + skipped.join('; '));
   console.log('versions: ' + Object.entries(versions).map(([k, v]) => `${k} ${v ?? 'not installed'}`).join(', '));
-  console.log('max mm: rotclean diff ORIGINAL OUTPUT (two files, 30 mm shell, keys of both + 4 points between); ' +
+  console.log(`max mm: rotclean diff ORIGINAL OUTPUT ${gridArgs.join(' ')} (two files, 30 mm shell, grid: ${gridText}); ` +
     '/af0, /gt, /cc: rotation-data bytes over gltfpack -af 0\'s, gltf-transform resample\'s, gltfpack -cc\'s');
 }
