@@ -406,7 +406,9 @@ function printSummary() {
   }
   console.log(`targets met on ${met} of ${total} rig(s)`);
   if (skipped.length) console.log('skipped: ' + skipped.join('; '));
+  const commit = run('git', ['-C', repo, 'log', '-1', '--format=%h %cd', '--date=format:%H:%M']);
+  if (commit.ok) console.log(`tree: main at ${commit.stdout.trim()} (rotclean binary ${path.relative(repo, rotclean) || rotclean})`);
   console.log('versions: ' + Object.entries(versions).map(([k, v]) => `${k} ${v ?? 'not installed'}`).join(', '));
-  console.log(`max mm: rotclean diff ORIGINAL OUTPUT ${gridArgs.join(' ')} (two files, 30 mm shell, grid: ${gridText}); ` +
+  console.log(`max mm: rotclean diff ORIGINAL OUTPUT${gridArgs.map((a) => ' ' + a).join('')} (two files, 30 mm shell, grid: ${gridText}); ` +
     '/af0, /gt, /cc: rotation-data bytes over gltfpack -af 0\'s, gltf-transform resample\'s, gltfpack -cc\'s');
 }
