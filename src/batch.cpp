@@ -113,12 +113,22 @@ int available_cores() {
 }
 
 std::string options_key(const CleanOptions& o, OutputFormat format) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "rate=%s;interp=%s;strict=%d;shell_mm=%.17g;subdiv=%d;meshopt=%d",
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "rate=%s;interp=%s;strict=%d;shell_mm=%.17g;subdiv=%d;meshopt=%d;reduce=%d;"
+                "quantize=%s;max_error_mm=%.17g;player=%s;drop_rest=%d;shared_times=%d",
                 o.rate_hz ? std::to_string(*o.rate_hz).c_str() : "source", to_string(o.interp),
-                o.strict ? 1 : 0, o.shell_mm, o.measure_subdivisions, o.write.meshopt ? 1 : 0);
+                o.strict ? 1 : 0, o.shell_mm, o.measure_subdivisions, o.write.meshopt ? 1 : 0,
+                o.reduce ? 1 : 0, to_string(o.quantize), o.max_error_mm, to_string(o.player),
+                o.drop_rest ? 1 : 0, o.shared_times ? 1 : 0);
+  std::string key = buf;
+  for (const auto& [name, mm] : o.joint_error_mm) {
+    char v[32];
+    std::snprintf(v, sizeof v, "%.17g", mm);
+    key += ";joint=" + std::to_string(name.size()) + ":" + name + "=" + v;
+  }
   const char* formats[] = {"same", "glb", "gltf"};
-  return std::string(buf) + ";format=" + formats[static_cast<int>(format)];
+  return key + ";format=" + formats[static_cast<int>(format)];
 }
 
 int batch_exit_code(const BatchSummary& s) {

@@ -17,6 +17,7 @@
 #include <string>
 #include <system_error>
 
+#include "clean_compress.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/quat.hpp"
 #include "rotclean/sample.hpp"
@@ -27,7 +28,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kUnitTolerance = 1e-3;  // |length - 1| above this counts as "normalized"
+// |length - 1| above this counts as a repair ("normalized"): 1e-3 for float keys; for
+// normalized-integer keys the validator's own tolerance, which covers their rounding (a file
+// rotclean quantized must clean again without a warning, and pass --strict).
+constexpr double kUnitTolerance = 1e-3;
+double unit_tolerance(Encoding stored) {
+  return stored == Encoding::Float ? kUnitTolerance : kValidatorUnitLengthTolerance;
+}
 
 std::string quoted(const std::string& name) { return "\"" + name + "\""; }
 
@@ -44,12 +51,12 @@ std::string describe(const Document& doc, std::size_t animation, const RotationC
 }
 
 // Index of the first key whose length is off 1 by more than the tolerance (for messages).
-std::size_t first_off_unit(const std::vector<glm::quat>& keys) {
+std::size_t first_off_unit(const std::vector<glm::quat>& keys, double tolerance) {
   for (std::size_t i = 0; i < keys.size(); ++i) {
     const glm::quat& q = keys[i];
     double len =
         std::sqrt(double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w);
-    if (std::abs(len - 1.0) > kUnitTolerance) return i;
+    if (std::abs(len - 1.0) > tolerance) return i;
   }
   return 0;
 }
@@ -64,9 +71,52 @@ void check_options(const CleanOptions& options) {
   if (!(std::isfinite(options.shell_mm) && options.shell_mm > 0.0))
     throw UsageError("the shell distance must be a positive number of millimetres, not " +
                      std::to_string(options.shell_mm));
+  if (!(std::isfinite(options.max_error_mm) && options.max_error_mm > 0.0))
+    throw UsageError("--max-error-mm must be a positive number of millimetres, not " +
+                     std::to_string(options.max_error_mm));
+  for (const auto& [name, mm] : options.joint_error_mm)
+    if (!(std::isfinite(mm) && mm > 0.0))
+      throw UsageError("--joint-error " + name + " must be a positive number of millimetres");
+}
+
+// --joint-error NAME=MM: every node of that name. A name no node has is a mistake worth
+// stopping for (a typo would silently leave a foot at the default budget), except in batch,
+// where rigs differ.
+std::vector<std::pair<int, double>> resolve_joints(const Document& doc, const CleanOptions& options,
+                                                   std::vector<std::string>& warnings) {
+  std::vector<std::pair<int, double>> out;
+  for (const auto& [name, mm] : options.joint_error_mm) {
+    bool found = false;
+    for (std::size_t n = 0; n < doc.nodes.size(); ++n)
+      if (doc.nodes[n].name == name) {
+        out.emplace_back(static_cast<int>(n), mm);
+        found = true;
+      }
+    if (found) continue;
+    const std::string msg = "--joint-error names \"" + name + "\", but no node has that name";
+    if (!options.ignore_unknown_joints) throw UsageError(doc.path.string() + ": " + msg);
+    warnings.push_back(msg + "; ignored");
+  }
+  return out;
+}
+
+// Bytes of a rotation output accessor: keys (x3 for CUBICSPLINE) of 4 components.
+std::size_t output_bytes(std::size_t keys, Interpolation interp, Encoding encoding) {
+  const std::size_t per = encoding == Encoding::Int8 ? 4 : encoding == Encoding::Int16 ? 8 : 16;
+  return keys * per * (interp == Interpolation::CubicSpline ? 3 : 1);
+}
+
+// Content key of a time array (the writer shares identical time inputs between samplers).
+std::string time_key(const std::vector<float>& times) {
+  return std::string(reinterpret_cast<const char*>(times.data()), times.size() * sizeof(float));
 }
 
 }  // namespace
+
+bool compresses(const CleanOptions& o) {
+  return o.reduce || o.quantize != QuantizeMode::Float || o.drop_rest || o.shared_times ||
+         o.write.meshopt;
+}
 
 CleanReport clean_document(Document& doc, const CleanOptions& options) {
   check_options(options);
@@ -77,6 +127,10 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
   report.warnings = doc.warnings;
 
   const Skeleton skeleton = make_skeleton(doc);
+  const bool compress = compresses(options);
+  const std::vector<std::pair<int, double>> node_errors =
+      compress ? resolve_joints(doc, options, report.warnings)
+               : std::vector<std::pair<int, double>>{};
   MeasureOptions measure_options;
   measure_options.shell_mm = options.shell_mm;
   measure_options.subdivisions = std::max(4, options.measure_subdivisions);
@@ -94,6 +148,7 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
     std::vector<RotationTrack> reference(anim.rotations.size());
     std::vector<float> grid;
     if (options.rate_hz) grid = uniform_grid(anim.start, anim.end, *options.rate_hz);
+    std::map<int, std::size_t> inputs_in;  // source time accessors, each counted once
 
     for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
       RotationChannel& rc = anim.rotations[ri];
@@ -110,9 +165,21 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       }
       cr.interpolation_in = source.interpolation;
       cr.keys_in = source.times.size();
+      cr.encoding_in = rc.encoding;
+      cr.bytes_in = output_bytes(cr.keys_in, cr.interpolation_in, cr.encoding_in) + 4 * cr.keys_in;
+      if (rc.input_accessor >= 0) inputs_in.emplace(rc.input_accessor, 4 * cr.keys_in);
+      ar.rotation_bytes_in += output_bytes(cr.keys_in, cr.interpolation_in, cr.encoding_in);
 
-      const std::size_t first_bad = first_off_unit(source.values);
+      const double unit_tol = unit_tolerance(rc.encoding);
+      const std::size_t first_bad = first_off_unit(source.values, unit_tol);
       NormalizeResult nr = normalize_keys(source.values);
+      nr.off_unit = 0;
+      for (std::size_t k = first_bad; k < rc.track.values.size(); ++k) {
+        const glm::quat& q = rc.track.values[k];
+        const double len = std::sqrt(double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z +
+                                     double(q.w) * q.w);
+        if (std::abs(len - 1.0) > unit_tol) ++nr.off_unit;
+      }
       if (nr.bad_key) {
         const std::size_t k = *nr.bad_key;
         std::string when =
@@ -143,22 +210,73 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
         rc.track = source;
         if (short_arc) make_continuous(rc.track.values);
       }
-      // Written as float: the report measures exactly what is written (quantized storage is
-      // the compression work's choice, made after cleaning).
+      // Float unless compression picks a smaller storage: the report measures exactly what
+      // is written.
       rc.encoding = Encoding::Float;
-      cr.interpolation_out = rc.track.interpolation;
-      cr.keys_out = rc.track.times.size();
+      rc.meshopt_bits = 0;
       ar.channels.push_back(std::move(cr));
     }
+    for (const auto& [accessor, bytes] : inputs_in) ar.rotation_bytes_in += bytes;
+
+    // What a player reads from the written tracks (differs from rc.track only for meshopt).
+    std::vector<RotationTrack> played;
+    if (compress && !anim.rotations.empty()) {
+      std::vector<RotationTrack> cleaned;
+      for (const RotationChannel& rc : anim.rotations) cleaned.push_back(rc.track);
+      detail::AnimationOutcome outcome =
+          detail::compress_animation(skeleton, doc, anim, cleaned, reference, node_errors, options);
+      ar.budget_scale = outcome.budget_scale;
+      ar.budget_evaluations = outcome.evaluations;
+      for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
+        ChannelReport& cr = ar.channels[ri];
+        cr.constant = outcome.tracks[ri].constant;
+        cr.dropped = outcome.tracks[ri].dropped;
+        cr.tolerance_deg = outcome.tracks[ri].tolerance_rad * 180.0 / std::acos(-1.0);
+        played.push_back(std::move(outcome.tracks[ri].played));
+      }
+    }
+
+    std::map<std::string, std::size_t> inputs_out;
+    for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
+      const RotationChannel& rc = anim.rotations[ri];
+      ChannelReport& cr = ar.channels[ri];
+      cr.interpolation_out = rc.track.interpolation;
+      cr.encoding_out = rc.encoding;
+      cr.meshopt_bits = options.write.meshopt ? rc.meshopt_bits : 0;
+      cr.keys_out = rc.remove ? 0 : rc.track.times.size();
+      if (rc.remove) continue;
+      const std::size_t values = output_bytes(cr.keys_out, cr.interpolation_out, cr.encoding_out);
+      cr.bytes_out = values + 4 * cr.keys_out;
+      ar.rotation_bytes_out += values;
+      inputs_out.emplace(time_key(rc.track.times), 4 * cr.keys_out);
+    }
+    for (const auto& [times, bytes] : inputs_out) ar.rotation_bytes_out += bytes;
 
     if (!anim.rotations.empty()) {
       std::vector<const RotationTrack*> ref_ptrs, out_ptrs;
       for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
         ref_ptrs.push_back(&reference[ri]);
-        out_ptrs.push_back(&anim.rotations[ri].track);
+        out_ptrs.push_back(played.empty() ? &anim.rotations[ri].track : &played[ri]);
       }
+      MeasureOptions mo = measure_options;
+      if (compress) mo.grid_hz = 1000.0;  // the budget is checked on a 1 kHz grid too
       const std::vector<NodeError> errors =
-          measure(skeleton, anim, ref_ptrs, out_ptrs, measure_options);
+          detail::measure_for_player(skeleton, anim, ref_ptrs, out_ptrs, mo, options.player);
+      const std::vector<double> bound =
+          detail::node_bounds_mm(errors.size(), options.max_error_mm, node_errors);
+      for (std::size_t v = 0; compress && v < errors.size(); ++v)
+        if (errors[v].max_object_mm > bound[v]) {
+          ++ar.nodes_over_budget;
+          if (ar.nodes_over_budget <= 3)
+            report.warnings.push_back(
+                "animation " + std::to_string(ai) + ": node " + std::to_string(v) +
+                (v < doc.nodes.size() && !doc.nodes[v].name.empty()
+                     ? " " + rotclean::quoted(doc.nodes[v].name)
+                     : "") +
+                " errs " + std::to_string(errors[v].max_object_mm) + " mm, over its " +
+                std::to_string(bound[v]) +
+                " mm budget (resampling, or tracks compression cannot change, exceed it)");
+        }
       for (ChannelReport& cr : ar.channels) {
         if (cr.node < 0 || static_cast<std::size_t>(cr.node) >= errors.size()) continue;
         cr.max_angle_deg = errors[static_cast<std::size_t>(cr.node)].max_angle_deg;
@@ -170,6 +288,9 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       }
     }
 
+    report.totals.rotation_bytes_in += ar.rotation_bytes_in;
+    report.totals.rotation_bytes_out += ar.rotation_bytes_out;
+    report.totals.nodes_over_budget += ar.nodes_over_budget;
     for (const ChannelReport& cr : ar.channels) {
       report.totals.channels += 1;
       report.totals.keys_in += cr.keys_in;

@@ -12,6 +12,10 @@ namespace rotclean {
 
 namespace {
 
+double ratio(std::size_t out, std::size_t in) {
+  return in == 0 ? 0.0 : static_cast<double>(out) / static_cast<double>(in);
+}
+
 nlohmann::json channel_json(const ChannelReport& c) {
   return {{"channel", c.channel},
           {"node", c.node},
@@ -24,7 +28,16 @@ nlohmann::json channel_json(const ChannelReport& c) {
           {"flips_fixed", c.flips_fixed},
           {"normalized", c.normalized},
           {"max_angle_deg", c.max_angle_deg},
-          {"max_object_mm", c.max_object_mm}};
+          {"max_object_mm", c.max_object_mm},
+          {"encoding_in", to_string(c.encoding_in)},
+          {"encoding_out", to_string(c.encoding_out)},
+          {"meshopt_bits", c.meshopt_bits},
+          {"constant", c.constant},
+          {"dropped", c.dropped},
+          {"tolerance_deg", c.tolerance_deg},
+          {"bytes_in", c.bytes_in},
+          {"bytes_out", c.bytes_out},
+          {"ratio", ratio(c.bytes_out, c.bytes_in)}};
 }
 
 std::string format(const char* fmt, double value) {
@@ -52,6 +65,20 @@ std::string interp_label(const ChannelReport& c) {
   return std::string(to_string(c.interpolation_in)) + ">" + to_string(c.interpolation_out);
 }
 
+nlohmann::json joint_errors(const CleanOptions& o) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, mm] : o.joint_error_mm) j[name] = mm;
+  return j;
+}
+
+std::string storage_label(const ChannelReport& c) {
+  if (c.dropped) return "dropped";
+  std::string s = to_string(c.encoding_out);
+  if (c.meshopt_bits > 0) s = "q" + std::to_string(c.meshopt_bits);
+  if (c.constant) s += " const";
+  return s;
+}
+
 constexpr std::size_t kMaxRows = 10;
 
 }  // namespace
@@ -65,7 +92,15 @@ std::string report_json(const CleanReport& r) {
                                                 : nlohmann::json("source")},
                   {"interp", to_string(r.options.interp)},
                   {"strict", r.options.strict},
-                  {"shell_mm", r.options.shell_mm}};
+                  {"shell_mm", r.options.shell_mm},
+                  {"max_error_mm", r.options.max_error_mm},
+                  {"joint_error_mm", joint_errors(r.options)},
+                  {"player", to_string(r.options.player)},
+                  {"quantize", to_string(r.options.quantize)},
+                  {"reduce", r.options.reduce},
+                  {"drop_rest", r.options.drop_rest},
+                  {"shared_times", r.options.shared_times},
+                  {"meshopt", r.options.write.meshopt}};
   j["warnings"] = r.warnings;
   j["repairs"] = {{"strided_accessors", r.repairs.strided_accessors},
                   {"min_max_fixed", r.repairs.min_max_fixed},
@@ -74,8 +109,16 @@ std::string report_json(const CleanReport& r) {
   for (const AnimationReport& a : r.animations) {
     nlohmann::json channels = nlohmann::json::array();
     for (const ChannelReport& c : a.channels) channels.push_back(channel_json(c));
-    anims.push_back(
-        {{"index", a.index}, {"name", a.name}, {"duration", a.duration}, {"channels", channels}});
+    anims.push_back({{"index", a.index},
+                     {"name", a.name},
+                     {"duration", a.duration},
+                     {"rotation_bytes_in", a.rotation_bytes_in},
+                     {"rotation_bytes_out", a.rotation_bytes_out},
+                     {"ratio", ratio(a.rotation_bytes_out, a.rotation_bytes_in)},
+                     {"budget_scale", a.budget_scale},
+                     {"budget_evaluations", a.budget_evaluations},
+                     {"nodes_over_budget", a.nodes_over_budget},
+                     {"channels", channels}});
   }
   j["animations"] = anims;
   const Totals& t = r.totals;
@@ -86,7 +129,11 @@ std::string report_json(const CleanReport& r) {
                  {"flips_fixed", t.flips_fixed},
                  {"normalized", t.normalized},
                  {"max_angle_deg", t.max_angle_deg},
-                 {"max_object_mm", t.max_object_mm}};
+                 {"max_object_mm", t.max_object_mm},
+                 {"rotation_bytes_in", t.rotation_bytes_in},
+                 {"rotation_bytes_out", t.rotation_bytes_out},
+                 {"ratio", ratio(t.rotation_bytes_out, t.rotation_bytes_in)},
+                 {"nodes_over_budget", t.nodes_over_budget}};
   return j.dump(2) + "\n";
 }
 
@@ -94,8 +141,8 @@ std::string report_table(const CleanReport& r) {
   std::string s = r.input;
   if (!r.output.empty()) s += " -> " + r.output;
   s += "  (" + format("%.2f", r.seconds) + " s)\n";
-  const std::vector<std::string> head = {"channel", "node", "interp",  "keys in", "out",
-                                         "flips",   "norm", "max deg", "max mm"};
+  const std::vector<std::string> head = {"channel", "node", "interp", "keys in", "out",   "stored",
+                                         "flips",   "norm", "bytes",  "max deg", "max mm"};
   for (const AnimationReport& a : r.animations) {
     s += "animation " + std::to_string(a.index);
     if (!a.name.empty()) s += " \"" + a.name + "\"";
@@ -120,8 +167,9 @@ std::string report_table(const CleanReport& r) {
     for (std::size_t i = 0; i < shown; ++i) {
       const ChannelReport& c = *rows[i];
       cells.push_back({std::to_string(c.channel), node_label(c), interp_label(c),
-                       std::to_string(c.keys_in), std::to_string(c.keys_out),
+                       std::to_string(c.keys_in), std::to_string(c.keys_out), storage_label(c),
                        std::to_string(c.flips_fixed), std::to_string(c.normalized),
+                       std::to_string(c.bytes_in) + ">" + std::to_string(c.bytes_out),
                        format("%.5f", c.max_angle_deg), format("%.4f", c.max_object_mm)});
     }
     std::vector<std::size_t> width(head.size(), 0);
@@ -130,7 +178,7 @@ std::string report_table(const CleanReport& r) {
     for (const auto& row : cells) {
       std::string line = " ";
       for (std::size_t k = 0; k < row.size(); ++k) {
-        const bool numeric = k != 1 && k != 2;  // node and interpolation are left-aligned
+        const bool numeric = k != 1 && k != 2 && k != 5;  // names and labels left-aligned
         line += " " + pad(row[k], width[k], numeric);
       }
       while (!line.empty() && line.back() == ' ') line.pop_back();
@@ -140,12 +188,25 @@ std::string report_table(const CleanReport& r) {
       s += "  ... " + std::to_string(rows.size() - shown) + " more (see --report)\n";
   }
   const Totals& t = r.totals;
-  s += "total: " + std::to_string(t.animations) + " animation" + (t.animations == 1 ? "" : "s") +
-       ", " + std::to_string(t.channels) + " rotation channel" + (t.channels == 1 ? "" : "s") +
-       ", keys " + std::to_string(t.keys_in) + " -> " + std::to_string(t.keys_out) + ", " +
-       std::to_string(t.flips_fixed) + " flips fixed, " + std::to_string(t.normalized) +
-       " normalized, max " + format("%.5f", t.max_angle_deg) + " deg, " +
-       format("%.4f", t.max_object_mm) + " mm\n";
+  s +=
+      "total: " + std::to_string(t.animations) + " animation" + (t.animations == 1 ? "" : "s") +
+      ", " + std::to_string(t.channels) + " rotation channel" + (t.channels == 1 ? "" : "s") +
+      ", keys " + std::to_string(t.keys_in) + " -> " + std::to_string(t.keys_out) + ", " +
+      std::to_string(t.flips_fixed) + " flips fixed, " + std::to_string(t.normalized) +
+      " normalized, max " + format("%.5f", t.max_angle_deg) + " deg, " +
+      format("%.4f", t.max_object_mm) + " mm; rotation data " +
+      std::to_string(t.rotation_bytes_in) + " -> " + std::to_string(t.rotation_bytes_out) +
+      " bytes" +
+      (t.rotation_bytes_in > 0
+           ? " (" + format("%.1f", 100.0 * ratio(t.rotation_bytes_out, t.rotation_bytes_in)) + " %)"
+           : std::string()) +
+      "\n";
+  if (compresses(r.options))
+    s += "budget: " + format("%g", r.options.max_error_mm) + " mm for the " +
+         to_string(r.options.player) + " player" +
+         (t.nodes_over_budget > 0 ? ", " + std::to_string(t.nodes_over_budget) + " node(s) OVER it"
+                                  : std::string(", held")) +
+         "\n";
   if (!r.animations.empty() && t.channels > 0)
     s += "(* = skin joint; errors vs. the source as a glTF player plays it, shell " +
          format("%g", r.options.shell_mm) + " mm)\n";

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "rotclean/clean.hpp"
 
@@ -15,15 +16,28 @@ struct CleanFlags {
   std::string interp = "slerp";
   bool strict = false;
   double shell_mm = 30.0;  // 30 mm
+  // Compression.
+  double max_error_mm = 0.1;
+  std::vector<std::string> joint_error;  // NAME=MM, repeatable
+  std::string player = "slerp";
+  std::string quantize = "auto";
+  bool no_reduce = false;
+  bool drop_rest = false;
+  bool shared_times = false;
+  bool meshopt = false;
 };
 
 // "source" -> nullopt; a positive finite number of Hz -> that number; else UsageError.
 std::optional<double> parse_rate(const std::string& text);
 
+// "NAME=MM" (the name may itself hold '=': the last one splits) -> (NAME, MM); else UsageError.
+std::pair<std::string, double> parse_joint_error(const std::string& text);
+
 // A CLI11 check that accepts what parse_rate accepts.
 CLI::Validator rate_validator();
 
-// --rate, --interp, --strict, --shell-mm.
+// --rate, --interp, --strict, --shell-mm and the compression flags (--max-error-mm,
+// --joint-error, --player, --quantize, --no-reduce, --drop-rest, --shared-times, --meshopt).
 void add_clean_flags(CLI::App* cmd, CleanFlags& flags);
 
 // The CleanOptions those flags describe (other fields keep their defaults).

@@ -89,6 +89,7 @@ int run_batch_command(const BatchArgs& args) {
   options.skip_unchanged = args.skip_unchanged;
   options.shard = parse_shard(args.shard);
   options.clean = to_clean_options(args.clean);
+  options.clean.ignore_unknown_joints = true;  // rigs differ: a name some lack only warns
   options.report = args.report;
   options.progress = args.quiet                 ? Progress::Quiet
                      : args.progress == "bar"   ? Progress::Bar

@@ -1,4 +1,5 @@
-// `rotclean clean IN -o OUT`: normalize, make continuous, optionally resample, write, report.
+// `rotclean clean IN -o OUT`: normalize, make continuous, optionally resample, compress within
+// the error budget, write, report.
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -32,7 +33,8 @@ int run_clean(const CleanArgs& args) {
     out = args.input;
   }
   const CleanOptions options = to_clean_options(args.clean);
-  if (!args.report.empty()) {
+  const bool report_to_stdout = args.report == "-";
+  if (!args.report.empty() && !report_to_stdout) {
     std::error_code ec;
     if (std::filesystem::equivalent(args.report, args.input, ec) ||
         std::filesystem::equivalent(args.report, out, ec))
@@ -41,6 +43,10 @@ int run_clean(const CleanArgs& args) {
 
   const CleanReport report = clean_file(args.input, out, options, args.in_place);
   if (!args.quiet) print_warnings(args.input, report.warnings);
+  if (report_to_stdout) {
+    std::cout << report_json(report);  // machine-readable stdout: no table beside it
+    return 0;
+  }
   if (!args.report.empty()) write_text_atomically(args.report, report_json(report));
   if (!args.quiet) std::cout << report_table(report);
   return 0;
@@ -52,12 +58,15 @@ CLI::App* add_clean_command(CLI::App& app, Handler& handler) {
   auto args = std::make_shared<CleanArgs>();
   auto* cmd = app.add_subcommand(
       "clean",
-      "Normalize rotation keys, fix sign flips, optionally resample, and write a new file");
+      "Normalize rotation keys, fix sign flips, optionally resample, compress within an "
+      "object-space error budget, and write a new file");
   cmd->add_option("IN", args->input, "Input .glb or .gltf")->required();
   cmd->add_option("-o,--output", args->output,
                   "Output .glb or .gltf (by extension); required unless --in-place");
   add_clean_flags(cmd, args->clean);
-  cmd->add_option("--report", args->report, "Write the JSON report to this file")
+  cmd->add_option("--report", args->report,
+                  "Write the JSON report to this file ('-': to standard output, instead of the "
+                  "table)")
       ->type_name("FILE.json");
   cmd->add_flag("-q,--quiet", args->quiet, "Print neither warnings nor the table");
   cmd->add_flag("--in-place", args->in_place, "Allow the output to be the input (atomic rewrite)");

@@ -1,0 +1,56 @@
+// The compression stage of `clean` (private to the library): one animation's cleaned rotation
+// tracks reduced and quantized within the hierarchy-aware object-space budget.
+//
+// Promise: for every LINEAR and STEP track (CUBICSPLINE tracks are left as cleaned) it picks the
+// keys and the storage that cost the fewest bytes such that, after the whole chain is composed,
+// every node's virtual vertices stay within their bound of the source for the player asked. The
+// budget starts from the guaranteed split (budget.hpp), is loosened by full-pose checks
+// (refine_budget), and the final check is always the full pose: where it still exceeds a bound
+// (e.g. because resampling alone errs more), the ancestors are tightened and the tracks
+// compressed again; what remains over is reported, never hidden.
+#pragma once
+#include <span>
+#include <string>
+#include <vector>
+
+#include "rotclean/clean.hpp"
+#include "rotclean/document.hpp"
+#include "rotclean/skeleton.hpp"
+
+namespace rotclean::detail {
+
+struct TrackOutcome {
+  RotationTrack played;  // what a player reads (decoded), for measuring
+  bool constant = false;
+  bool dropped = false;
+  double tolerance_rad = 0.0;  // the local tolerance it was given (0: not compressed)
+};
+
+struct AnimationOutcome {
+  std::vector<TrackOutcome> tracks;  // one per anim.rotations
+  double budget_scale = 1.0;
+  int evaluations = 0;
+};
+
+// Compresses anim.rotations in place (their tracks, encodings, meshopt bits and remove flags)
+// against `cleaned` (the tracks as cleaned, one per anim.rotations) and `reference` (the source
+// as a player plays it, for the full-pose checks). node_error_mm: per-node bounds resolved from
+// --joint-error.
+AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& doc, Animation& anim,
+                                    std::span<const RotationTrack> cleaned,
+                                    std::span<const RotationTrack> reference,
+                                    const std::vector<std::pair<int, double>>& node_error_mm,
+                                    const CleanOptions& options);
+
+// The per-node bound (mm) every node's vertices must hold: max_error_mm, or its override.
+std::vector<double> node_bounds_mm(std::size_t nodes, double max_error_mm,
+                                   const std::vector<std::pair<int, double>>& node_error_mm);
+
+// Measures `candidate` against `reference` for the player(s) asked (Both: the worse of slerp
+// and nlerp playback, per node).
+std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animation& anim,
+                                          std::span<const RotationTrack* const> reference,
+                                          std::span<const RotationTrack* const> candidate,
+                                          MeasureOptions options, Player player);
+
+}  // namespace rotclean::detail
