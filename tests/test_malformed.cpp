@@ -48,10 +48,7 @@ std::vector<std::string> nonempty_lines(const std::string& text) {
   return lines;
 }
 
-std::string rig_id(const fs::path& rig) {
-  std::string s = rig.stem().string() + (rig.extension() == ".gltf" ? "_gltf" : "_glb");
-  return s;
-}
+std::string rig_id(const fs::path& rig) { return rig_param_name(rig); }
 
 const std::string kBadName = "bad";
 std::string bad_file(const BadCase& c) { return kBadName + (c.gltf_text ? ".gltf" : ".glb"); }

@@ -272,7 +272,7 @@ TEST_P(RoundTrip, CleaningTwiceChangesNothing) {
 }
 
 std::string rig_name(const ::testing::TestParamInfo<fs::path>& info) {
-  return info.param.stem().string() + (info.param.extension() == ".gltf" ? "_gltf" : "_glb");
+  return rig_param_name(info.param);
 }
 
 INSTANTIATE_TEST_SUITE_P(Rigs, RoundTrip, ::testing::ValuesIn(testdata_rigs()), rig_name);

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
@@ -108,6 +109,15 @@ std::vector<std::uint8_t> read_bytes(const fs::path& file) {
 void write_bytes(const fs::path& file, const std::vector<std::uint8_t>& bytes) {
   std::ofstream out(file, std::ios::binary);
   out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+}
+
+std::string rig_param_name(const std::filesystem::path& rig) {
+  std::string s = rig.stem().string() + (rig.extension() == ".gltf" ? "_gltf" : "_glb");
+  const std::string folder = rig.parent_path().filename().string();
+  if (!folder.empty() && folder != rig.stem().string()) s = folder + "_" + s;
+  for (char& c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return s;
 }
 
 }  // namespace rotclean::test

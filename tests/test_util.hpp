@@ -41,6 +41,11 @@ struct ValidatorResult {
 ValidatorResult validate(const std::filesystem::path& file);
 
 std::vector<std::uint8_t> read_bytes(const std::filesystem::path& file);
+
+// A gtest parameter name for a testdata rig file, unique across testdata/: its stem and
+// extension ("Fox_glb"), prefixed by its folder when the folder names something else
+// ("Fox_meshopt_Fox_glb" for Fox-meshopt/Fox.glb).
+std::string rig_param_name(const std::filesystem::path& rig);
 void write_bytes(const std::filesystem::path& file, const std::vector<std::uint8_t>& bytes);
 
 }  // namespace rotclean::test
