@@ -15,6 +15,7 @@
 #include "accessor.hpp"
 #include "glb.hpp"
 #include "gltf_accessor.hpp"
+#include "gltf_meshopt.hpp"
 #include "gltf_uri.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/gltf_io.hpp"
@@ -86,6 +87,7 @@ struct Loader {
   SourceFile& src;
   Document& doc;
   std::set<int> stride_checked;
+  std::set<int> decoded_views;               // EXT_meshopt_compression views already decoded
   std::map<int, std::vector<float>> inputs;  // input accessor -> repaired times
 
   [[noreturn]] void fail(const std::string& what) const { throw InputError(name + ": " + what); }
@@ -117,17 +119,16 @@ struct Loader {
   void precheck_json() {
     const json& j = src.json;
     if (!j.is_object()) fail("broken JSON: the top level is not an object");
-    auto req = j.find("extensionsRequired");
-    if (req != j.end() && req->is_array())
-      for (const json& e : *req)
-        if (e == "EXT_meshopt_compression")
-          fail(
-              "requires extension EXT_meshopt_compression, which rotclean cannot read "
-              "animation data from");
     const json& buffers = array("buffers");
     const json& views = array("bufferViews");
     for (std::size_t i = 0; i < buffers.size(); ++i)
       if (!buffers[i].is_object()) fail("buffer " + std::to_string(i) + " is not an object");
+    std::vector<std::size_t> buffer_lengths;
+    for (const json& b : buffers) {
+      long long blen = -1;
+      get_index(b, "byteLength", blen);
+      buffer_lengths.push_back(blen < 0 ? 0 : std::size_t(blen));
+    }
     for (std::size_t i = 0; i < views.size(); ++i) {
       const json& v = views[i];
       if (!v.is_object()) fail("bufferView " + std::to_string(i) + " is not an object");
@@ -144,6 +145,21 @@ struct Loader {
         fail("bufferView " + std::to_string(i) + " (byteOffset " + std::to_string(off) +
              ", byteLength " + std::to_string(len) + ") is outside buffer " + std::to_string(b) +
              " (byteLength " + std::to_string(blen) + ")");
+      if (detail::meshopt_extension(v)) {
+        // Every compressed view is checked (cheap, JSON only); only animation data is decoded.
+        const json* e = detail::meshopt_extension(v);
+        long long from = -1;
+        if (e->is_object() && get_index(*e, "buffer", from) && from >= 0 &&
+            std::size_t(from) < buffers.size() && detail::is_fallback_buffer(buffers[from]))
+          fail("bufferView " + std::to_string(i) +
+               ": EXT_meshopt_compression takes its data from buffer " + std::to_string(from) +
+               ", a fallback buffer (which holds no compressed data)");
+        try {
+          detail::parse_meshopt_view(v, buffer_lengths);
+        } catch (const detail::MeshoptError& e) {
+          fail("bufferView " + std::to_string(i) + ": " + e.what());
+        }
+      }
     }
     const json& images = array("images");
     for (std::size_t i = 0; i < images.size(); ++i) {
@@ -163,9 +179,42 @@ struct Loader {
     }
   }
 
-  bool hide_draco_indices(std::string& out) const {
-    const json* meshes = &array("meshes");
+  // Buffers tinygltf must not load: EXT_meshopt_compression fallback buffers (tagged, or with no
+  // uri and referenced by compressed views), which may have no data at all. rotclean decodes the
+  // compressed data instead and never reads them.
+  std::vector<bool> placeholder_buffers(bool glb) const {
+    const json& buffers = array("buffers");
+    std::vector<bool> hide(buffers.size(), false);
+    for (std::size_t i = 0; i < buffers.size(); ++i)
+      hide[i] = detail::is_fallback_buffer(buffers[i]);
+    for (const json& v : array("bufferViews")) {
+      if (!detail::meshopt_extension(v)) continue;
+      const std::size_t b = v["buffer"].get<std::size_t>();
+      if (!buffers[b].contains("uri") && !(glb && b == 0)) hide[b] = true;
+    }
+    return hide;
+  }
+
+  // The JSON tinygltf parses: the file's, with what it must not see replaced (the writer uses
+  // the original JSON anyway). False when nothing needed replacing.
+  bool sanitize_for_tinygltf(std::string& out, bool glb) {
     json copy;
+    bool changed = hide_draco_indices(copy);
+    src.placeholder_buffers = placeholder_buffers(glb);
+    for (std::size_t i = 0; i < src.placeholder_buffers.size(); ++i) {
+      if (!src.placeholder_buffers[i]) continue;
+      if (!changed) copy = src.json;
+      changed = true;
+      // One byte of data: tinygltf wants a uri and a matching length.
+      copy["buffers"][i] = {{"byteLength", 1},
+                            {"uri", "data:application/octet-stream;base64,AA=="}};
+    }
+    if (changed) out = copy.dump();
+    return changed;
+  }
+
+  bool hide_draco_indices(json& copy) const {
+    const json* meshes = &array("meshes");
     bool changed = false;
     for (std::size_t m = 0; m < meshes->size(); ++m) {
       const json& mesh = (*meshes)[m];
@@ -182,7 +231,6 @@ struct Loader {
         copy["meshes"][m]["primitives"][p].erase("indices");
       }
     }
-    if (changed) out = copy.dump();
     return changed;
   }
 
@@ -212,8 +260,9 @@ struct Loader {
     // tinygltf 2.7 refuses primitive indices without a bufferView, which is exactly what
     // KHR_draco_mesh_compression primitives have: hide those from it (the writer uses the
     // original JSON anyway).
+    // EXT_meshopt_compression fallback buffers may hold no data: hidden too.
     std::string sanitized;
-    if (hide_draco_indices(sanitized)) text = sanitized;
+    if (sanitize_for_tinygltf(sanitized, glb)) text = sanitized;
 
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(&keep_image, nullptr);
@@ -246,6 +295,7 @@ struct Loader {
     const json& buffers = array("buffers");
     if (src.model.buffers.size() != buffers.size()) fail("tinygltf lost buffers");
     for (std::size_t i = 0; i < buffers.size(); ++i) {
+      if (src.placeholder_buffers[i]) continue;  // a 1-byte stand-in, never read
       long long blen = 0;
       get_index(buffers[i], "byteLength", blen);
       if (src.model.buffers[i].data.size() < std::size_t(blen))
@@ -329,7 +379,46 @@ struct Loader {
     return w + " sampler " + std::to_string(s);
   }
 
+  // Replaces the bytes of compressed bufferView `view` in src.model by its decoded data (an
+  // extra tinygltf buffer), so that every accessor reader sees plain bytes.
+  void decode_view(int view, const std::string& ctx) {
+    const json& views = array("bufferViews");
+    if (view < 0 || std::size_t(view) >= views.size() || decoded_views.count(view)) return;
+    const json& v = views[std::size_t(view)];
+    if (!detail::meshopt_extension(v)) return;
+    decoded_views.insert(view);
+    const std::string vctx = ctx + ": bufferView " + std::to_string(view);
+    try {
+      std::vector<std::size_t> lengths;
+      for (const tinygltf::Buffer& b : src.model.buffers) lengths.push_back(b.data.size());
+      const detail::MeshoptView m = detail::parse_meshopt_view(v, lengths);
+      const std::vector<unsigned char>& data = src.model.buffers[m.buffer].data;
+      tinygltf::Buffer decoded;
+      decoded.data = detail::meshopt_decode(
+          m, std::span<const std::uint8_t>(data.data() + m.byte_offset, m.byte_length));
+      if (std::size_t(view) >= src.model.bufferViews.size()) fail(vctx + " was lost by tinygltf");
+      tinygltf::BufferView& tv = src.model.bufferViews[std::size_t(view)];
+      tv.buffer = int(src.model.buffers.size());
+      tv.byteOffset = 0;
+      tv.byteLength = decoded.data.size();
+      src.model.buffers.push_back(std::move(decoded));
+    } catch (const detail::MeshoptError& e) {
+      fail(vctx + ": " + e.what());
+    }
+  }
+
+  void decode_views_of(int accessor, const std::string& ctx) {
+    if (accessor < 0 || std::size_t(accessor) >= src.model.accessors.size()) return;
+    const tinygltf::Accessor& a = src.model.accessors[std::size_t(accessor)];
+    decode_view(a.bufferView, ctx);
+    if (a.sparse.isSparse) {
+      decode_view(a.sparse.indices.bufferView, ctx);
+      decode_view(a.sparse.values.bufferView, ctx);
+    }
+  }
+
   detail::AccessorDesc describe(int accessor, const std::string& ctx) {
+    decode_views_of(accessor, ctx);
     try {
       detail::AccessorDesc d = detail::describe_accessor(src.model, accessor);
       const tinygltf::Accessor& acc = src.model.accessors[std::size_t(accessor)];
@@ -589,7 +678,7 @@ Document load_impl(std::span<const std::uint8_t> bytes, const std::string& name,
   src->base_dir = base_dir;
   fs::path ext = fs::path(name).extension();
   src->glb = detail::has_glb_magic(bytes) || ext == ".glb" || ext == ".GLB";
-  Loader loader{name, options, *src, doc, {}, {}};
+  Loader loader{name, options, *src, doc, {}, {}, {}};
   try {
     loader.parse(bytes, src->glb);
     loader.load_nodes();

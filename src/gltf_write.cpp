@@ -25,9 +25,11 @@
 #include "accessor.hpp"
 #include "glb.hpp"
 #include "gltf_accessor.hpp"
+#include "gltf_meshopt.hpp"
 #include "gltf_uri.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/gltf_io.hpp"
+#include "rotclean/meshopt_quat.hpp"
 #include "rotclean/quat.hpp"
 #include "source_file.hpp"
 
@@ -51,7 +53,7 @@ const std::set<std::string> kHarmlessExtensions = {
     "KHR_mesh_quantization", "KHR_xmp_json_ld", "KHR_xmp", "KHR_animation_pointer",
     "KHR_node_visibility", "EXT_lights_image_based",
     // Referencing ones this writer renumbers:
-    "KHR_draco_mesh_compression", "EXT_mesh_gpu_instancing"};
+    "KHR_draco_mesh_compression", "EXT_mesh_gpu_instancing", "EXT_meshopt_compression"};
 
 enum class Target { Glb, Gltf };
 
@@ -176,13 +178,28 @@ std::string base64(std::span<const std::uint8_t> in) {
 
 // ---- building the output ------------------------------------------------------------------
 
+// A bufferView the writer creates. With meshopt_stride > 0 it is stored EXT_meshopt_compression
+// mode ATTRIBUTES: `bytes` (already filtered) are the decoded data, count = size / stride.
+struct NewView {
+  std::vector<std::uint8_t> bytes;
+  std::size_t meshopt_stride = 0;
+  detail::MeshoptFilter filter = detail::MeshoptFilter::None;
+};
+
+// How an animation accessor's view is stored: plain, or compressed (stride, filter).
+struct Storage {
+  std::size_t meshopt_stride = 0;  // 0: plain
+  detail::MeshoptFilter filter = detail::MeshoptFilter::None;
+};
+
 struct Builder {
-  Builder(const Document& d, const SourceFile& s, Target t, std::string name)
-      : doc(d), src(s), target(t), out_name(std::move(name)) {}
+  Builder(const Document& d, const SourceFile& s, Target t, std::string name, const WriteOptions& o)
+      : doc(d), src(s), target(t), out_name(std::move(name)), options(o) {}
   const Document& doc;
   const SourceFile& src;
   Target target;
   std::string out_name;
+  WriteOptions options;
   Plan plan;
   bool safe = false;
 
@@ -192,7 +209,7 @@ struct Builder {
 
   // New accessors (JSON with "bufferView" relative to the new views) and their data.
   std::vector<json> new_accessors;
-  std::vector<std::vector<std::uint8_t>> new_views;
+  std::vector<NewView> new_views;
   std::map<std::string, int> accessor_by_content;
   std::map<int, int> copied_output;  // old output accessor -> new accessor
 
@@ -256,18 +273,28 @@ struct Builder {
       if (view[i]) view_map[i] = int(kept_views++);
   }
 
-  int new_view(std::vector<std::uint8_t> bytes) {
-    new_views.push_back(std::move(bytes));
+  int new_view(std::vector<std::uint8_t> bytes, Storage storage = {}) {
+    new_views.push_back({std::move(bytes), storage.meshopt_stride, storage.filter});
     return int(kept_views + new_views.size() - 1);
   }
 
+  // With WriteOptions::meshopt, animation data of `element_size` bytes per element is stored
+  // compressed when the codec can take it (mode ATTRIBUTES needs a stride multiple of 4).
+  Storage animation_storage(std::size_t element_size,
+                            detail::MeshoptFilter filter = detail::MeshoptFilter::None) const {
+    if (!options.meshopt || element_size == 0 || element_size % 4 != 0 || element_size > 256)
+      return {};
+    return {element_size, filter};
+  }
+
   // A new tightly packed accessor, shared with any earlier one of identical content.
-  int add_accessor(json a, std::vector<std::uint8_t> bytes) {
+  int add_accessor(json a, std::vector<std::uint8_t> bytes, Storage storage = {}) {
     std::string key = a.dump();
+    key += '/' + std::to_string(storage.meshopt_stride) + detail::to_string(storage.filter) + '/';
     key.append(reinterpret_cast<const char*>(bytes.data()), bytes.size());
     auto found = accessor_by_content.find(key);
     if (found != accessor_by_content.end()) return found->second;
-    if (!bytes.empty()) a["bufferView"] = new_view(std::move(bytes));
+    if (!bytes.empty()) a["bufferView"] = new_view(std::move(bytes), storage);
     new_accessors.push_back(std::move(a));
     const int index = int(kept_accessors + new_accessors.size() - 1);
     accessor_by_content.emplace(std::move(key), index);
@@ -286,7 +313,8 @@ struct Builder {
               {"type", "SCALAR"},
               {"min", {double(times.front())}},
               {"max", {double(times.back())}}};
-    return add_accessor(std::move(a), std::move(bytes));
+    // Times keep every bit: filter NONE (the extension advises against lossy filters on inputs).
+    return add_accessor(std::move(a), std::move(bytes), animation_storage(4));
   }
 
   int add_rotation_output(const RotationChannel& r, const std::string& ctx) {
@@ -314,6 +342,23 @@ struct Builder {
       enc = Encoding::Float;  // tangents beyond [-1, 1] cannot be stored normalized
     std::vector<std::uint8_t> bytes;
     json a = {{"count", c.size() / 4}, {"type", "VEC4"}};
+    if (options.meshopt && enc == Encoding::Int16 && r.meshopt_bits > 0 && !cubic) {
+      // The QUATERNION filter: exactly meshopt_quat_encode(values, bits), the keys the pipeline
+      // measured through meshopt_quat_roundtrip (CUBICSPLINE tangents are not unit quaternions
+      // and cannot be filtered: such tracks fall through to plain shorts, filter NONE).
+      std::vector<std::int16_t> filtered;
+      try {
+        filtered = meshopt_quat_encode(t.values, r.meshopt_bits);
+      } catch (const std::invalid_argument& e) {
+        internal(ctx + ": meshopt_bits " + std::to_string(r.meshopt_bits) + ": " + e.what());
+      }
+      a["componentType"] = detail::kShort;
+      a["normalized"] = true;
+      bytes.resize(filtered.size() * 2);
+      std::memcpy(bytes.data(), filtered.data(), bytes.size());
+      return add_accessor(std::move(a), std::move(bytes), {8, detail::MeshoptFilter::Quaternion});
+    }
+    std::size_t element_size = 16;
     if (enc == Encoding::Float) {
       a["componentType"] = detail::kFloat;
       bytes.resize(c.size() * 4);
@@ -321,6 +366,7 @@ struct Builder {
     } else if (enc == Encoding::Int16) {
       a["componentType"] = detail::kShort;
       a["normalized"] = true;
+      element_size = 8;
       bytes.resize(c.size() * 2);
       for (std::size_t i = 0; i < c.size(); ++i) {
         auto v = std::int16_t(std::clamp(std::lround(double(c[i]) * 32767.0), -32767L, 32767L));
@@ -329,13 +375,14 @@ struct Builder {
     } else {
       a["componentType"] = detail::kByte;
       a["normalized"] = true;
+      element_size = 4;
       bytes.resize(c.size());
       for (std::size_t i = 0; i < c.size(); ++i) {
         auto v = std::int8_t(std::clamp(std::lround(double(c[i]) * 127.0), -127L, 127L));
         std::memcpy(bytes.data() + i, &v, 1);
       }
     }
-    return add_accessor(std::move(a), std::move(bytes));
+    return add_accessor(std::move(a), std::move(bytes), animation_storage(element_size));
   }
 
   // A non-rotation output copied element-exact, tightly packed and densified.
@@ -343,8 +390,11 @@ struct Builder {
     auto found = copied_output.find(old);
     if (found != copied_output.end()) return found->second;
     std::vector<std::uint8_t> bytes;
+    std::size_t element_size = 0;
     try {
-      bytes = detail::gather(detail::describe_accessor(src.model, old));
+      const detail::AccessorDesc d = detail::describe_accessor(src.model, old);
+      element_size = detail::element_size(d);
+      bytes = detail::gather(d);
     } catch (const detail::AccessorError& e) {
       internal(ctx + ": accessor " + std::to_string(old) + ": " + e.what());
     }
@@ -352,7 +402,7 @@ struct Builder {
     a.erase("bufferView");
     a.erase("byteOffset");
     a.erase("sparse");
-    const int index = add_accessor(std::move(a), std::move(bytes));
+    const int index = add_accessor(std::move(a), std::move(bytes), animation_storage(element_size));
     copied_output.emplace(old, index);
     return index;
   }
@@ -474,16 +524,66 @@ struct Builder {
       j["accessors"] = std::move(accessors);
 
     // Buffer 0 of the output: kept views copied in (normal mode), or the old buffer 0 grown.
+    // Compressed views (EXT_meshopt_compression) keep their compressed bytes in buffer 0 and
+    // point their parent range into one fallback buffer without data, as gltfpack -cc does:
+    // real fallback data would more than double the animation bytes this option exists to
+    // shrink, and the extension is then required (its rules: a fallback buffer without a uri
+    // that is not the GLB chunk makes the extension required).
     std::vector<std::uint8_t>& bin = plan.bin;
     json views = json::array();
     const json& old_views = source_array("bufferViews");
+    const json& old_buffers = source_array("buffers");
+    const std::size_t fallback_index = safe ? std::max<std::size_t>(old_buffers.size(), 1) : 1;
+    std::size_t fallback_length = 0;
+    std::size_t compressed_views = 0;
+    auto put_compressed = [&](json& v, std::span<const std::uint8_t> compressed) {
+      while (bin.size() % 4) bin.push_back(0);
+      json& e = v["extensions"][detail::kMeshoptExtension];
+      e["buffer"] = 0;
+      e["byteOffset"] = bin.size();
+      e["byteLength"] = compressed.size();
+      bin.insert(bin.end(), compressed.begin(), compressed.end());
+      // The parent range in the fallback buffer keeps its offset's remainder mod 4.
+      const std::size_t mod = v.value("byteOffset", std::size_t(0)) % 4;
+      while (fallback_length % 4 != mod) ++fallback_length;
+      v["buffer"] = fallback_index;
+      v["byteOffset"] = fallback_length;
+      fallback_length += v["byteLength"].get<std::size_t>();
+      ++compressed_views;
+    };
     if (safe) {
-      if (!src.model.buffers.empty()) bin = src.model.buffers[0].data;
-      for (std::size_t i = 0; i < old_view_count; ++i) views.push_back(old_views[i]);
+      if (!src.model.buffers.empty()) {
+        if (!src.placeholder_buffers.empty() && src.placeholder_buffers[0])
+          internal(
+              "buffer 0 is an EXT_meshopt_compression fallback without data, and an "
+              "extension this writer does not know keeps every buffer in place");
+        bin = src.model.buffers[0].data;
+      }
+      for (std::size_t i = 0; i < old_view_count; ++i) {
+        views.push_back(old_views[i]);
+        if (detail::meshopt_extension(old_views[i])) ++compressed_views;
+      }
     } else {
+      std::vector<std::size_t> lengths;
+      for (const json& b : old_buffers) lengths.push_back(b.value("byteLength", std::size_t(0)));
       for (std::size_t i = 0; i < old_view_count; ++i) {
         if (view_map[i] < 0) continue;
         json v = old_views[i];
+        if (detail::meshopt_extension(v)) {
+          // Copied through still compressed (mesh data, data of channels rotclean skips).
+          try {
+            const detail::MeshoptView m = detail::parse_meshopt_view(v, lengths);
+            const std::vector<unsigned char>& data = src.model.buffers.at(m.buffer).data;
+            if (m.byte_offset > data.size() || m.byte_length > data.size() - m.byte_offset)
+              internal("bufferView " + std::to_string(i) + ": compressed data outside its buffer");
+            put_compressed(
+                v, std::span<const std::uint8_t>(data.data() + m.byte_offset, m.byte_length));
+          } catch (const detail::MeshoptError& e) {
+            internal("bufferView " + std::to_string(i) + ": " + e.what());
+          }
+          views.push_back(std::move(v));
+          continue;
+        }
         std::span<const std::uint8_t> bytes;
         try {
           bytes = detail::view_bytes(src.model, int(i));
@@ -502,7 +602,27 @@ struct Builder {
         views.push_back(std::move(v));
       }
     }
-    for (std::vector<std::uint8_t>& bytes : new_views) {
+    for (NewView& nv : new_views) {
+      const std::vector<std::uint8_t>& bytes = nv.bytes;
+      if (nv.meshopt_stride > 0) {
+        std::vector<std::uint8_t> compressed;
+        try {
+          compressed = detail::meshopt_encode_attributes(bytes, nv.meshopt_stride);
+        } catch (const detail::MeshoptError& e) {
+          internal(e.what());
+        }
+        json e = {{"buffer", 0},
+                  {"byteLength", compressed.size()},
+                  {"byteStride", nv.meshopt_stride},
+                  {"count", bytes.size() / nv.meshopt_stride},
+                  {"mode", "ATTRIBUTES"}};
+        if (nv.filter != detail::MeshoptFilter::None) e["filter"] = detail::to_string(nv.filter);
+        json v = {{"buffer", fallback_index}, {"byteLength", bytes.size()}};
+        v["extensions"][detail::kMeshoptExtension] = std::move(e);
+        put_compressed(v, compressed);
+        views.push_back(std::move(v));
+        continue;
+      }
       while (bin.size() % 4) bin.push_back(0);
       json v = {{"buffer", 0}, {"byteLength", bytes.size()}};
       if (!bin.empty()) v["byteOffset"] = bin.size();
@@ -515,11 +635,14 @@ struct Builder {
       j["bufferViews"] = std::move(views);
 
     // Buffers.
-    const json& old_buffers = source_array("buffers");
     json buffers = json::array();
     if (!bin.empty()) {
       json b0 = old_buffers.empty() ? json::object() : old_buffers[0];
       b0.erase("uri");
+      if (json* ext = find_path(b0, {"extensions"}); ext && ext->is_object()) {
+        ext->erase(detail::kMeshoptExtension);  // buffer 0 holds real data now
+        if (ext->empty()) b0.erase("extensions");
+      }
       b0["byteLength"] = bin.size();
       if (target == Target::Gltf) b0["uri"] = "";  // set by the caller
       buffers.push_back(std::move(b0));
@@ -528,7 +651,9 @@ struct Builder {
       for (std::size_t i = 1; i < old_buffers.size(); ++i) {
         json b = old_buffers[i];
         const std::string uri = b.value("uri", std::string());
-        if (target == Target::Glb && !uri.empty() && !is_data_uri(uri))
+        if (i < src.placeholder_buffers.size() && src.placeholder_buffers[i])
+          b.erase("uri");  // a fallback rotclean never loaded: stays a placeholder
+        else if (target == Target::Glb && !uri.empty() && !is_data_uri(uri))
           b["uri"] = "data:application/octet-stream;base64," + base64(src.model.buffers[i].data);
         else if (target == Target::Gltf && !uri.empty() && !is_data_uri(uri))
           plan.copies.push_back({src.base_dir / uri_decode(uri), uri});
@@ -536,10 +661,36 @@ struct Builder {
       }
       if (bin.empty() && !old_buffers.empty()) internal("safe mode lost buffer 0");
     }
+    if (fallback_length > 0) {
+      if (buffers.size() != fallback_index) internal("the fallback buffer lost its place");
+      json fb = {{"byteLength", fallback_length}};
+      fb["extensions"][detail::kMeshoptExtension] = {{"fallback", true}};
+      buffers.push_back(std::move(fb));
+    }
     if (buffers.empty())
       j.erase("buffers");
     else
       j["buffers"] = std::move(buffers);
+    declare_meshopt(compressed_views > 0);
+  }
+
+  // EXT_meshopt_compression in extensionsUsed and extensionsRequired exactly when some view is
+  // compressed (required: the fallback buffers hold no data).
+  void declare_meshopt(bool used) {
+    json& j = plan.j;
+    for (const char* key : {"extensionsUsed", "extensionsRequired"}) {
+      json* list = find_path(j, {key});
+      if (list && !list->is_array()) continue;  // not ours to repair
+      if (used) {
+        if (!list) list = &(j[key] = json::array());
+        if (std::find(list->begin(), list->end(), detail::kMeshoptExtension) == list->end())
+          list->push_back(detail::kMeshoptExtension);
+      } else if (list) {
+        list->erase(std::remove(list->begin(), list->end(), detail::kMeshoptExtension),
+                    list->end());
+        if (list->empty()) j.erase(key);
+      }
+    }
   }
 
   Plan run() {
@@ -553,9 +704,10 @@ struct Builder {
   }
 };
 
-Plan make_plan(const Document& doc, Target target, const std::string& out_name) {
+Plan make_plan(const Document& doc, Target target, const std::string& out_name,
+               const WriteOptions& options) {
   if (!doc.source) throw OutputError(out_name + ": the document has no source file to write from");
-  Builder b(doc, *doc.source, target, out_name);
+  Builder b(doc, *doc.source, target, out_name, options);
   try {
     return b.run();
   } catch (const nlohmann::json::exception& e) {
@@ -649,8 +801,7 @@ std::string lower_extension(const fs::path& p) {
 }  // namespace
 
 std::vector<std::uint8_t> write_glb_to_memory(const Document& doc, const WriteOptions& options) {
-  (void)options;
-  Plan plan = make_plan(doc, Target::Glb, "(memory)");
+  Plan plan = make_plan(doc, Target::Glb, "(memory)", options);
   try {
     return detail::make_glb(dump(plan.j, -1, "(memory)"), plan.bin, !plan.bin.empty());
   } catch (const detail::GlbError& e) {
@@ -659,7 +810,6 @@ std::vector<std::uint8_t> write_glb_to_memory(const Document& doc, const WriteOp
 }
 
 void write(const Document& doc, const fs::path& out, const WriteOptions& options) {
-  (void)options;
   const std::string name = out.string();
   const std::string ext = lower_extension(out);
   if (ext != ".glb" && ext != ".gltf")
@@ -673,7 +823,7 @@ void write(const Document& doc, const fs::path& out, const WriteOptions& options
   Transaction tx;
   tx.out_name = name;
   if (ext == ".glb") {
-    Plan plan = make_plan(doc, Target::Glb, name);
+    Plan plan = make_plan(doc, Target::Glb, name, options);
     std::vector<std::uint8_t> bytes;
     try {
       bytes = detail::make_glb(dump(plan.j, -1, name), plan.bin, !plan.bin.empty());
@@ -692,7 +842,7 @@ void write(const Document& doc, const fs::path& out, const WriteOptions& options
     return;
   }
 
-  Plan plan = make_plan(doc, Target::Gltf, name);
+  Plan plan = make_plan(doc, Target::Gltf, name, options);
   fs::path bin_path = out;
   bin_path.replace_extension(".bin");
   if (plan.j.contains("buffers") && !plan.bin.empty())

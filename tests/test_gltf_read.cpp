@@ -577,11 +577,12 @@ TEST(GltfReadMalformed, MissingExternalFile) {
   EXPECT_THROW(load(dir / "nothing.glb"), InputError);
 }
 
-TEST(GltfReadMalformed, MeshoptRequiredIsRefusedByName) {
+// EXT_meshopt_compression is read now (tests/test_meshopt_io.cpp): requiring it is no refusal.
+TEST(GltfRead, MeshoptRequiredLoads) {
   Built b = good();
   b.json["extensionsUsed"] = {"EXT_meshopt_compression"};
   b.json["extensionsRequired"] = {"EXT_meshopt_compression"};
-  expect_input_error(b, "EXT_meshopt_compression");
+  EXPECT_NO_THROW(load_from_memory(to_glb(b), "meshopt.glb", "."));
 }
 
 }  // namespace

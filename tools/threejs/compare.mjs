@@ -14,6 +14,9 @@
 // Exit 2 on usage or load errors.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+// EXT_meshopt_compression: three's loader refuses compressed files unless a decoder is set (the
+// WebAssembly build of meshoptimizer that three ships; independent of Debian's libmeshoptimizer).
+import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';
 import { readFile } from 'node:fs/promises';
 import path from 'node:path';
 
@@ -41,6 +44,7 @@ if (files.length !== 2 || !(rate > 0) || !(shellMm > 0)) {
 // Textures are irrelevant to animation: never decode images (Node has no DOM to do it).
 function makeLoader(file) {
   const loader = new GLTFLoader();
+  loader.setMeshoptDecoder(MeshoptDecoder);
   loader.register(() => ({ name: 'rotclean_no_textures', loadTexture: () => Promise.resolve(new THREE.Texture()) }));
   const dir = path.dirname(path.resolve(file));
   return { loader, dir };
