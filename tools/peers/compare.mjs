@@ -98,8 +98,8 @@ const VARIANTS = [
   { id: 'gltfpack-af0', label: 'gltfpack -af 0', tool: gltfpack, args: (i, o) => ['-i', i, '-o', o, '-af', '0'] },
   { id: 'gltfpack-cc', label: 'gltfpack -cc', tool: gltfpack, args: (i, o) => ['-i', i, '-o', o, '-cc'] },
   { id: 'gltf-transform', label: 'gltf-transform resample', tool: gltfTransform, args: (i, o) => ['resample', i, o] },
-  { id: 'rotclean', label: 'rotclean clean', tool: existsSync(rotclean) ? rotclean : null, args: (i, o) => ['clean', i, '-o', o, '-q'] },
-  { id: 'rotclean-meshopt', label: 'rotclean clean --meshopt', tool: existsSync(rotclean) ? rotclean : null, args: (i, o) => ['clean', i, '-o', o, '-q', '--meshopt'] },
+  { id: 'rotclean', label: 'rotclean clean', tool: existsSync(rotclean) ? rotclean : null, args: (i, o) => ['clean', i, '-o', o, '-q', '--report', o + '.report.json'] },
+  { id: 'rotclean-meshopt', label: 'rotclean clean --meshopt', tool: existsSync(rotclean) ? rotclean : null, args: (i, o) => ['clean', i, '-o', o, '-q', '--meshopt', '--report', o + '.report.json'] },
 ];
 const MISSING_HINT = {
   gltfpack: 'gltfpack not installed (npm ci --prefix tools/peers)',
@@ -189,6 +189,17 @@ function measure(orig, origJson, out) {
   return r;
 }
 
+// rotclean's own account of a clean (its report's totals), to cross-check the count and diff.
+function cleanReport(file) {
+  if (!existsSync(file)) return null;
+  try {
+    const t = JSON.parse(readFileSync(file, 'utf8')).totals ?? {};
+    return { rotation_bytes_out: t.rotation_bytes_out, max_object_mm: t.max_object_mm };
+  } catch {
+    return null;
+  }
+}
+
 // ---- rigs -------------------------------------------------------------------------------------
 // diff pairs nodes by name and falls back to the index, and the peers add, drop and reorder
 // nodes: an unnamed node would meet the wrong partner. When some node of a rig has no name or a
@@ -259,6 +270,7 @@ function defaultRigs() {
 const rigs = rigArgs.length ? rigArgs.map((r) => path.resolve(r)) : defaultRigs();
 const results = [];
 const skipped = [];
+const usedNames = new Set();
 
 for (const rig of rigs) {
   let origJson;
@@ -269,7 +281,13 @@ for (const rig of rigs) {
     continue;
   }
   const orig = rotationData(origJson);
-  const name = path.basename(rig).replace(/\.(glb|gltf)$/i, '');
+  // The rig's name: its file's, or its folder's when that differs (testdata/Fox-meshopt/Fox.glb),
+  // made unique so that outputs never collide.
+  const base = path.basename(rig).replace(/\.(glb|gltf)$/i, '');
+  const folder = path.basename(path.dirname(rig));
+  let name = folder.startsWith(base) && folder !== base ? folder : base;
+  while (usedNames.has(name)) name += '_';
+  usedNames.add(name);
   if (orig.animations === 0) { skipped.push(`${name}: no animation`); continue; }
   if (orig.rotation_channels === 0) { skipped.push(`${name}: no rotation channel`); continue; }
   const named = namedInput(rig, origJson, name);
@@ -295,6 +313,7 @@ for (const rig of rigs) {
       row.status = 'ok';
       row.output = out;
       Object.assign(row, measure(input, inputJson, out));
+      row.report = cleanReport(out + '.report.json');
     }
     rigResult.rows.push(row);
   }
@@ -360,6 +379,11 @@ function printRig(rig) {
     const ranges = r.structural.filter((s) => /: time range /.test(s)).length;
     if (ranges) notes.push(`time range changed in ${ranges} animation(s)`);
     if (r.validator?.errors) notes.push(Object.keys(r.validator.codes ?? {}).join(','));
+    const rep = r.report;
+    if (rep && rep.rotation_bytes_out != null && rep.rotation_bytes_out !== rot?.rotation_bytes)
+      notes.push(`its report says ${rep.rotation_bytes_out} bytes`);
+    if (rep && rep.max_object_mm != null && r.diff_mm != null && Math.abs(rep.max_object_mm - r.diff_mm) > 1e-4)
+      notes.push(`its report says ${mm(rep.max_object_mm)} mm`);
     console.log(pad(r.label, 26) + pad(rot?.rotation_keys ?? '-', 7, true) + pad(rot?.rotation_bytes ?? '-', 11, true) +
       pad(rot?.compressed ?? '-', 7, true) + pad(ratio(rot?.rotation_bytes, af0), 7, true) +
       pad(ratio(rot?.rotation_bytes, gt), 7, true) + pad(mmText(r), 10, true) + pad(deg(r), 9, true) +
