@@ -212,6 +212,8 @@ struct Builder {
   std::vector<NewView> new_views;
   std::map<std::string, int> accessor_by_content;
   std::map<int, int> copied_output;  // old output accessor -> new accessor
+  // (stride, filter, componentType) -> the new compressed view holding such accessors.
+  std::map<std::tuple<std::size_t, int, int>, int> compressed_view;
 
   [[noreturn]] void internal(const std::string& what) const {
     throw OutputError(out_name + ": cannot write: " + what);
@@ -287,14 +289,29 @@ struct Builder {
     return {element_size, filter};
   }
 
-  // A new tightly packed accessor, shared with any earlier one of identical content.
+  // A new tightly packed accessor, shared with any earlier one of identical content. Compressed
+  // accessors of one stride and filter share one bufferView (one stream, as gltfpack does): each
+  // stream costs a header and a 32-byte tail, which on short tracks is a large part of the data.
   int add_accessor(json a, std::vector<std::uint8_t> bytes, Storage storage = {}) {
     std::string key = a.dump();
     key += '/' + std::to_string(storage.meshopt_stride) + detail::to_string(storage.filter) + '/';
     key.append(reinterpret_cast<const char*>(bytes.data()), bytes.size());
     auto found = accessor_by_content.find(key);
     if (found != accessor_by_content.end()) return found->second;
-    if (!bytes.empty()) a["bufferView"] = new_view(std::move(bytes), storage);
+    if (!bytes.empty() && storage.meshopt_stride > 0) {
+      // Like data with like (times apart from byte quaternions of the same stride).
+      const auto group =
+          std::make_tuple(storage.meshopt_stride, int(storage.filter), a.value("componentType", 0));
+      auto view = compressed_view.find(group);
+      if (view == compressed_view.end())
+        view = compressed_view.emplace(group, new_view({}, storage)).first;
+      std::vector<std::uint8_t>& stream = new_views[std::size_t(view->second) - kept_views].bytes;
+      if (!stream.empty()) a["byteOffset"] = stream.size();  // a multiple of the stride
+      stream.insert(stream.end(), bytes.begin(), bytes.end());
+      a["bufferView"] = view->second;
+    } else if (!bytes.empty()) {
+      a["bufferView"] = new_view(std::move(bytes), storage);
+    }
     new_accessors.push_back(std::move(a));
     const int index = int(kept_accessors + new_accessors.size() - 1);
     accessor_by_content.emplace(std::move(key), index);

@@ -209,8 +209,10 @@ TEST_P(MeshoptWrite, FilteredRotationsValidateAndReloadToTheDecodedKeys) {
     const auto raw = detail::meshopt_decode(
         m, std::span<const std::uint8_t>(g.bin.data() + m.byte_offset, m.byte_length));
     const auto expected = meshopt_quat_encode(r.track.values, kBits);
-    ASSERT_EQ(raw.size(), expected.size() * 2);
-    EXPECT_EQ(0, std::memcmp(raw.data(), expected.data(), raw.size()));
+    const std::size_t at = acc.value("byteOffset", 0u);
+    ASSERT_EQ(acc["count"].get<std::size_t>() * 8, expected.size() * 2);
+    ASSERT_LE(at + expected.size() * 2, raw.size());
+    EXPECT_EQ(0, std::memcmp(raw.data() + at, expected.data(), expected.size() * 2));
   }
 
   const Document back = load(out);
@@ -460,6 +462,37 @@ TEST(MeshoptRead, PeerFileRewritesWithItsMeshStillCompressed) {
   const json three_again = three_compare(peer_file(), tmp / "again.glb");
   EXPECT_LT(three_again.value("max_angle_deg", 1.0),
             glm::degrees(meshopt_quat_error_bound(kBits)) * 1.01);
+}
+
+// An extension the writer does not know keeps every old accessor, view and buffer in place
+// ("safe mode"): the peer's compressed views and fallback stay valid beside the new data.
+TEST(MeshoptRead, PeerFileWithAnUnknownExtensionWritesInSafeMode) {
+  TempDir tmp;
+  Glb g = read_glb(peer_file());
+  g.j["extensionsUsed"].push_back("EXT_rotclean_test_unknown");
+  write_bytes(tmp / "unknown.glb", pack_glb(g));
+  const Document peer = load(tmp / "unknown.glb");
+  for (bool meshopt : {false, true}) {
+    Document doc = peer;
+    if (meshopt) use_filter(doc, kBits);
+    const fs::path out = tmp / (meshopt ? "safe_meshopt.glb" : "safe.glb");
+    write(doc, out, WriteOptions{.meshopt = meshopt});
+    const ValidatorResult v = validate(out);
+    EXPECT_EQ(v.errors, 0) << v.raw;
+    const Glb w = read_glb(out);
+    EXPECT_TRUE(lists(w.j, "extensionsRequired", kExt));
+    EXPECT_EQ(w.j["buffers"].size(), meshopt ? 3u : 2u);  // BIN, the peer's fallback, ours
+    for (const json& b : w.j["buffers"]) {
+      if (b.contains("extensions")) {
+        EXPECT_FALSE(b.contains("uri"));
+      }
+    }
+    const Document back = load(out);
+    const auto& got = back.animations[1].rotations[4].track.values;
+    const auto& want = peer.animations[1].rotations[4].track.values;
+    const auto expect = meshopt ? meshopt_quat_roundtrip(want, kBits) : want;
+    EXPECT_TRUE(got == expect);
+  }
 }
 
 // ---- malformed extension data ------------------------------------------------------------------
