@@ -16,6 +16,7 @@
 #include <set>
 
 #include "gltf_meshopt.hpp"
+#include "robust_proc.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/gltf_io.hpp"
 #include "rotclean/meshopt_quat.hpp"
@@ -573,9 +574,14 @@ TEST_P(MeshoptMalformed, IsAnInputErrorNamingTheProblem) {
   ASSERT_EQ(g.j["bufferViews"][rot_view]["extensions"][kExt]["filter"], "QUATERNION");
   GetParam().edit(g, rot_view, time_view);
   const fs::path bad = tmp / "bad.glb";
-  write_bytes(bad, pack_glb(g));
-  const RunResult r = run_cli({"info", bad.string()});
+  const std::vector<std::uint8_t> bytes = pack_glb(g);
+  write_bytes(bad, bytes);
+  const ChildResult r = run_child({cli_path().string(), "info", bad.string()});
+  EXPECT_EQ(r.signal, 0);
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  // Memory bounded by the file, however large the decoded size it claims (the malformed suite's
+  // allowance).
+  EXPECT_LE(r.max_rss_kb, rss_budget_kb(bytes.size()));
   EXPECT_NE(r.err.find("bad.glb"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(GetParam().problem), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("bufferView"), std::string::npos) << r.err;
