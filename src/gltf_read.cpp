@@ -119,6 +119,16 @@ struct Loader {
   void precheck_json() {
     const json& j = src.json;
     if (!j.is_object()) fail("broken JSON: the top level is not an object");
+    // KHR_meshopt_compression (the Khronos successor) uses bitstream versions Debian's
+    // libmeshoptimizer 0.18 cannot decode; its fallback buffers usually hold no data, which
+    // tinygltf would fill with unrelated GLB bytes: refuse rather than read garbage.
+    auto req = j.find("extensionsRequired");
+    if (req != j.end() && req->is_array())
+      for (const json& e : *req)
+        if (e == "KHR_meshopt_compression")
+          fail(
+              "requires extension KHR_meshopt_compression, which rotclean cannot read (it "
+              "reads EXT_meshopt_compression: gltfpack -cc writes it unless given -ce khr)");
     const json& buffers = array("buffers");
     const json& views = array("bufferViews");
     for (std::size_t i = 0; i < buffers.size(); ++i)

@@ -590,6 +590,22 @@ TEST_P(MeshoptMalformed, IsAnInputErrorNamingTheProblem) {
 INSTANTIATE_TEST_SUITE_P(Cases, MeshoptMalformed, ::testing::ValuesIn(kBad),
                          [](const auto& info) { return std::string(info.param.name); });
 
+// KHR_meshopt_compression (newer bitstreams than libmeshoptimizer 0.18 decodes) is refused by
+// name instead of reading its data-less fallback buffer as if it held the keys.
+TEST(MeshoptMalformedControl, KhrMeshoptIsRefusedByName) {
+  TempDir tmp;
+  Glb g = read_glb(peer_file());
+  std::string text = g.j.dump();
+  for (std::size_t at; (at = text.find(kExt)) != std::string::npos;)
+    text.replace(at, std::strlen(kExt), "KHR_meshopt_compression");
+  g.j = json::parse(text);
+  write_bytes(tmp / "khr.glb", pack_glb(g));
+  const RunResult r = run_cli({"info", (tmp / "khr.glb").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("khr.glb"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("KHR_meshopt_compression"), std::string::npos) << r.err;
+}
+
 // The unmodified peer file through the same path loads (so the cases above fail for their edit).
 TEST(MeshoptMalformedControl, UnmodifiedRepackLoads) {
   TempDir tmp;
