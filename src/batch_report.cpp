@@ -17,7 +17,6 @@ std::string report_line(const FileResult& r) {
   j["status"] = to_string(r.status);
   j["error"] = r.error.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.error);
   if (r.has_totals) {
-    // CleanReport has no byte counts for rotation data, so rotation_bytes_in/out are omitted.
     j["animations"] = r.totals.animations;
     j["channels"] = r.totals.channels;
     j["keys_in"] = r.totals.keys_in;
@@ -26,6 +25,9 @@ std::string report_line(const FileResult& r) {
     j["normalized"] = r.totals.normalized;
     j["max_angle_deg"] = r.totals.max_angle_deg;
     j["max_object_mm"] = r.totals.max_object_mm;
+    j["rotation_bytes_in"] = r.totals.rotation_bytes_in;
+    j["rotation_bytes_out"] = r.totals.rotation_bytes_out;
+    j["nodes_over_budget"] = r.totals.nodes_over_budget;
   }
   if (r.status == FileStatus::Cleaned) j["warnings"] = r.warnings;  // array of strings
   j["seconds"] = r.seconds;
@@ -33,12 +35,15 @@ std::string report_line(const FileResult& r) {
 }
 
 std::string summary_line(const BatchSummary& s, const Shard& shard) {
-  std::size_t keys_in = 0, keys_out = 0;
+  std::size_t keys_in = 0, keys_out = 0, bytes_in = 0, bytes_out = 0, over = 0;
   double max_angle = 0.0, max_mm = 0.0;
   for (const auto& f : s.files) {
     if (!f.has_totals) continue;
     keys_in += f.totals.keys_in;
     keys_out += f.totals.keys_out;
+    bytes_in += f.totals.rotation_bytes_in;
+    bytes_out += f.totals.rotation_bytes_out;
+    over += f.totals.nodes_over_budget;
     max_angle = std::max(max_angle, f.totals.max_angle_deg);
     max_mm = std::max(max_mm, f.totals.max_object_mm);
   }
@@ -57,6 +62,9 @@ std::string summary_line(const BatchSummary& s, const Shard& shard) {
   j["keys_out"] = keys_out;
   j["max_angle_deg"] = max_angle;
   j["max_object_mm"] = max_mm;
+  j["rotation_bytes_in"] = bytes_in;
+  j["rotation_bytes_out"] = bytes_out;
+  j["nodes_over_budget"] = over;
   j["seconds"] = s.seconds;
   return j.dump();
 }

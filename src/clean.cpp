@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <set>
 #include <string>
 #include <system_error>
 
@@ -106,6 +107,15 @@ std::size_t output_bytes(std::size_t keys, Interpolation interp, Encoding encodi
   return keys * per * (interp == Interpolation::CubicSpline ? 3 : 1);
 }
 
+// Content key of a written output accessor (what the writer deduplicates on).
+std::string values_key(const RotationChannel& rc, int meshopt_bits) {
+  std::string key = "v" + std::string(to_string(rc.encoding)) + "/" + std::to_string(meshopt_bits) +
+                    "/" + to_string(rc.track.interpolation) + "/";
+  for (const auto* v : {&rc.track.values, &rc.track.in_tangents, &rc.track.out_tangents})
+    key.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(glm::quat));
+  return key;
+}
+
 // Content key of a time array (the writer shares identical time inputs between samplers).
 std::string time_key(const std::vector<float>& times) {
   return std::string(reinterpret_cast<const char*>(times.data()), times.size() * sizeof(float));
@@ -137,6 +147,9 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
   measure_options.reference_blend = Blend::Slerp;  // the source as a glTF player plays it
   measure_options.candidate_blend = Blend::Slerp;  // and so is the output played
 
+  // Rotation data is counted as the files hold it: the writer stores accessors of identical
+  // content once, across animations too, and so the totals count each once.
+  std::set<std::string> seen_in, seen_out;
   for (std::size_t ai = 0; ai < doc.animations.size(); ++ai) {
     Animation& anim = doc.animations[ai];
     AnimationReport ar;
@@ -148,12 +161,28 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
     std::vector<RotationTrack> reference(anim.rotations.size());
     std::vector<float> grid;
     if (options.rate_hz) grid = uniform_grid(anim.start, anim.end, *options.rate_hz);
-    std::map<int, std::size_t> inputs_in;  // source time accessors, each counted once
+    // Source accessors, each counted once: by index, or by content when the document was not
+    // loaded from a file.
+    std::set<std::string> anim_in;
+    auto count_in = [&](std::string key, std::size_t bytes) {
+      if (anim_in.insert(key).second) ar.rotation_bytes_in += bytes;
+      if (seen_in.insert(std::move(key)).second) report.totals.rotation_bytes_in += bytes;
+    };
+    std::vector<detail::StoredTrack> stored(anim.rotations.size());
 
     for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
       RotationChannel& rc = anim.rotations[ri];
       RotationTrack& source = reference[ri];
       source = rc.track;
+      detail::StoredTrack& st = stored[ri];
+      st.encoding = rc.encoding;
+      st.usable = rc.encoding != Encoding::Float &&
+                  source.interpolation != Interpolation::CubicSpline &&
+                  (!options.rate_hz || source.interpolation == Interpolation::Step);
+      if (st.usable) {
+        st.track = rc.track;  // decoded codes, not normalized: they re-encode to themselves
+        make_continuous(st.track.values);
+      }
 
       ChannelReport cr;
       cr.animation = static_cast<int>(ai);
@@ -167,8 +196,12 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       cr.keys_in = source.times.size();
       cr.encoding_in = rc.encoding;
       cr.bytes_in = output_bytes(cr.keys_in, cr.interpolation_in, cr.encoding_in) + 4 * cr.keys_in;
-      if (rc.input_accessor >= 0) inputs_in.emplace(rc.input_accessor, 4 * cr.keys_in);
-      ar.rotation_bytes_in += output_bytes(cr.keys_in, cr.interpolation_in, cr.encoding_in);
+      count_in(rc.input_accessor >= 0 ? "#" + std::to_string(rc.input_accessor)
+                                      : "t" + time_key(rc.track.times),
+               4 * cr.keys_in);
+      count_in(rc.output_accessor >= 0 ? "o" + std::to_string(rc.output_accessor)
+                                       : "v" + std::to_string(ri),
+               output_bytes(cr.keys_in, cr.interpolation_in, cr.encoding_in));
 
       const double unit_tol = unit_tolerance(rc.encoding);
       const std::size_t first_bad = first_off_unit(source.values, unit_tol);
@@ -216,15 +249,14 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       rc.meshopt_bits = 0;
       ar.channels.push_back(std::move(cr));
     }
-    for (const auto& [accessor, bytes] : inputs_in) ar.rotation_bytes_in += bytes;
 
     // What a player reads from the written tracks (differs from rc.track only for meshopt).
     std::vector<RotationTrack> played;
     if (compress && !anim.rotations.empty()) {
       std::vector<RotationTrack> cleaned;
       for (const RotationChannel& rc : anim.rotations) cleaned.push_back(rc.track);
-      detail::AnimationOutcome outcome =
-          detail::compress_animation(skeleton, doc, anim, cleaned, reference, node_errors, options);
+      detail::AnimationOutcome outcome = detail::compress_animation(
+          skeleton, doc, anim, cleaned, reference, stored, node_errors, options);
       ar.budget_scale = outcome.budget_scale;
       ar.budget_evaluations = outcome.evaluations;
       for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
@@ -236,7 +268,11 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       }
     }
 
-    std::map<std::string, std::size_t> inputs_out;
+    std::set<std::string> anim_out;
+    auto count_out = [&](std::string key, std::size_t bytes) {
+      if (anim_out.insert(key).second) ar.rotation_bytes_out += bytes;
+      if (seen_out.insert(std::move(key)).second) report.totals.rotation_bytes_out += bytes;
+    };
     for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
       const RotationChannel& rc = anim.rotations[ri];
       ChannelReport& cr = ar.channels[ri];
@@ -247,10 +283,9 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       if (rc.remove) continue;
       const std::size_t values = output_bytes(cr.keys_out, cr.interpolation_out, cr.encoding_out);
       cr.bytes_out = values + 4 * cr.keys_out;
-      ar.rotation_bytes_out += values;
-      inputs_out.emplace(time_key(rc.track.times), 4 * cr.keys_out);
+      count_out("t" + time_key(rc.track.times), 4 * cr.keys_out);
+      count_out(values_key(rc, cr.meshopt_bits), values);
     }
-    for (const auto& [times, bytes] : inputs_out) ar.rotation_bytes_out += bytes;
 
     if (!anim.rotations.empty()) {
       std::vector<const RotationTrack*> ref_ptrs, out_ptrs;
@@ -288,8 +323,6 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       }
     }
 
-    report.totals.rotation_bytes_in += ar.rotation_bytes_in;
-    report.totals.rotation_bytes_out += ar.rotation_bytes_out;
     report.totals.nodes_over_budget += ar.nodes_over_budget;
     for (const ChannelReport& cr : ar.channels) {
       report.totals.channels += 1;

@@ -28,6 +28,8 @@ namespace {
 constexpr double kTarget = 0.95;       // refinement keeps the full pose within 95 % of a bound
 constexpr double kFinalGridHz = 1000;  // the final check also samples on a 1 kHz grid
 constexpr int kTightenRounds = 4;
+constexpr int kLoosenRounds = 4;
+constexpr double kHuge = 1e30;
 constexpr double kMinDot = 1e-5;  // a decoded pair's |dot| a float player cannot misread
 
 struct Candidate {
@@ -239,7 +241,22 @@ struct Compressor {
   const Animation& anim;
   std::span<const RotationTrack> cleaned;
   std::span<const RotationTrack> reference;
+  std::span<const StoredTrack> stored;
   const CleanOptions& options;
+
+  // The source's own storage, when it is no larger than `c` (ties keep the source).
+  void prefer_stored(std::size_t i, Candidate& c) const {
+    if (i >= stored.size() || !stored[i].usable || c.dropped) return;
+    const StoredTrack& st = stored[i];
+    if (encoded_bytes(st.track.times.size(), st.encoding) >
+        encoded_bytes(c.write.times.size(), c.encoding))
+      return;
+    const double tol = c.tolerance_rad;
+    c = Candidate{};
+    c.write = c.played = st.track;
+    c.encoding = st.encoding;
+    c.tolerance_rad = tol;
+  }
 
   std::vector<Candidate> run(std::span<const NodeTolerance> tols) const {
     std::vector<Candidate> out(cleaned.size());
@@ -262,6 +279,7 @@ struct Compressor {
                          src, tol, src.times.front() <= anim.start || src.times.back() >= anim.end,
                          options);
       out[i].tolerance_rad = tol;
+      prefer_stored(i, out[i]);
       if (options.drop_rest && out[i].constant &&
           at_rest(src, skeleton.rest_rotation[static_cast<std::size_t>(node)], tol)) {
         out[i].dropped = true;
@@ -308,6 +326,7 @@ struct Compressor {
         if (reduced <= encoded_bytes(n, out[i].encoding) - shared_input) continue;
         Candidate full = compress_linear(cleaned[i], out[i].tolerance_rad, false, every_key);
         full.tolerance_rad = out[i].tolerance_rad;
+        prefer_stored(i, full);
         const std::size_t values = encoded_bytes(n, full.encoding) - shared_input;
         if (full.write.times.size() != n || values >= reduced) continue;
         gain += reduced - values;
@@ -403,6 +422,48 @@ bool within(const std::vector<double>& measured, const std::vector<double>& boun
   return true;
 }
 
+// Per-node loosening after the common scale: that scale stops at the first node to reach its
+// bound, but a node whose whole subtree still has slack can take more. Each round scales an
+// animated node's chord by (its subtree's smallest bound / measured ratio)^p, evaluates the full
+// pose, and keeps the result only when every node stays within kTarget of its bound.
+void loosen(const Skeleton& skeleton, const BudgetOptions& bo, const std::vector<double>& bound,
+            const Compressor& comp, std::vector<double> mm, std::vector<NodeTolerance>& tols,
+            std::vector<Candidate>& cands, int& evaluations) {
+  const std::size_t n = skeleton.parent.size();
+  double power = 0.75;
+  for (int round = 0; round < kLoosenRounds; ++round) {
+    std::vector<double> sub(n, kHuge);
+    for (std::size_t v = 0; v < n && v < mm.size(); ++v)
+      if (mm[v] > 0.0) sub[v] = kTarget * bound[v] / mm[v];
+    for (auto it = skeleton.order.rbegin(); it != skeleton.order.rend(); ++it) {
+      const int p = skeleton.parent[static_cast<std::size_t>(*it)];
+      if (p >= 0)
+        sub[static_cast<std::size_t>(p)] =
+            std::min(sub[static_cast<std::size_t>(p)], sub[static_cast<std::size_t>(*it)]);
+    }
+    std::vector<NodeTolerance> next = tols;
+    bool changed = false;
+    for (std::size_t a = 0; a < n; ++a) {
+      if (!bo.animated[a] || sub[a] < 1.05 || next[a].angle_rad >= 3.14) continue;
+      const double f = std::min(std::pow(sub[a], power), 4.0);
+      const double chord = std::min(2.0, f * 2.0 * std::sin(0.5 * next[a].angle_rad));
+      next[a].angle_rad = 2.0 * std::asin(0.5 * chord);
+      changed = true;
+    }
+    if (!changed) return;
+    std::vector<Candidate> c = comp.run(next);
+    std::vector<double> m = object_mm(comp.measure(c, 0.0));
+    ++evaluations;
+    if (!within(m, bound, kTarget)) {
+      power *= 0.5;  // too far: try a smaller step from the same point
+      continue;
+    }
+    tols = std::move(next);
+    cands = std::move(c);
+    mm = std::move(m);
+  }
+}
+
 }  // namespace
 
 std::vector<double> node_bounds_mm(std::size_t nodes, double max_error_mm,
@@ -436,6 +497,7 @@ std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animat
 AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& doc, Animation& anim,
                                     std::span<const RotationTrack> cleaned,
                                     std::span<const RotationTrack> reference,
+                                    std::span<const StoredTrack> stored,
                                     const std::vector<std::pair<int, double>>& node_error_mm,
                                     const CleanOptions& options) {
   (void)doc;
@@ -451,7 +513,7 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& do
       bo.animated[static_cast<std::size_t>(node)] = true;
   }
   const std::vector<double> bound = node_bounds_mm(n, options.max_error_mm, node_error_mm);
-  Compressor comp{skeleton, anim, cleaned, reference, options};
+  Compressor comp{skeleton, anim, cleaned, reference, stored, options};
 
   // The refinement's last passing evaluation is the one it keeps: remember its tracks.
   std::vector<Candidate> kept;
@@ -476,6 +538,8 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& do
   };
   std::vector<Candidate> cands = same_tols() ? std::move(kept) : comp.run(tols);
   int evaluations = refined.evaluations;
+  if (!refined.measured_mm.empty())
+    loosen(skeleton, bo, bound, comp, refined.measured_mm, tols, cands, evaluations);
 
   // The final check: the full pose on the dense grid and at 1 kHz.
   for (int round = 0;; ++round) {

@@ -32,6 +32,16 @@ struct AnimationOutcome {
   int evaluations = 0;
 };
 
+// A track's keys exactly as the source stores them (decoded normalized integers, signs made
+// continuous), usable when the cleaned track has the same keys: keeping them costs no error and
+// no bytes, so a cleaned file cleaned again stays as it is unless something strictly smaller
+// fits the budget.
+struct StoredTrack {
+  RotationTrack track;
+  Encoding encoding = Encoding::Float;
+  bool usable = false;  // integer storage, same key times as the cleaned track
+};
+
 // Compresses anim.rotations in place (their tracks, encodings, meshopt bits and remove flags)
 // against `cleaned` (the tracks as cleaned, one per anim.rotations) and `reference` (the source
 // as a player plays it, for the full-pose checks). node_error_mm: per-node bounds resolved from
@@ -39,6 +49,7 @@ struct AnimationOutcome {
 AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& doc, Animation& anim,
                                     std::span<const RotationTrack> cleaned,
                                     std::span<const RotationTrack> reference,
+                                    std::span<const StoredTrack> stored,
                                     const std::vector<std::pair<int, double>>& node_error_mm,
                                     const CleanOptions& options);
 

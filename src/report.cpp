@@ -196,7 +196,7 @@ std::string report_table(const CleanReport& r) {
       " normalized, max " + format("%.5f", t.max_angle_deg) + " deg, " +
       format("%.4f", t.max_object_mm) + " mm; rotation data " +
       std::to_string(t.rotation_bytes_in) + " -> " + std::to_string(t.rotation_bytes_out) +
-      " bytes" +
+      " bytes" + (r.options.write.meshopt ? " before meshopt compression" : "") +
       (t.rotation_bytes_in > 0
            ? " (" + format("%.1f", 100.0 * ratio(t.rotation_bytes_out, t.rotation_bytes_in)) + " %)"
            : std::string()) +

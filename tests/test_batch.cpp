@@ -123,8 +123,12 @@ TEST(Batch, MirrorsTreeValidatorCleanAndIsolatesTheBrokenFile) {
     EXPECT_TRUE(l["error"].is_null());
     EXPECT_EQ(l["output"], (t / "out" / to).generic_string());
     EXPECT_GT(l["keys_in"].get<std::size_t>(), 0u) << to;
-    EXPECT_EQ(l["keys_in"], l["keys_out"]) << "--rate source keeps the keys: " << to;
-    EXPECT_LE(l["max_angle_deg"].get<double>(), 0.001) << to;
+    // The default compresses within the 0.1 mm budget, in fewer bytes (near-half-turn pairs,
+    // as in BoxAnimated, may gain a midpoint key that keeps their direction).
+    EXPECT_GT(l["keys_out"].get<std::size_t>(), 0u) << to;
+    EXPECT_LE(l["rotation_bytes_out"].get<std::size_t>(), l["rotation_bytes_in"].get<std::size_t>())
+        << to;
+    EXPECT_LE(l["max_object_mm"].get<double>(), 0.1) << to;
     EXPECT_GE(l["seconds"].get<double>(), 0.0);
   }
   // Plan order: sorted by relative path.

@@ -14,6 +14,15 @@
 namespace rotclean {
 namespace {
 
+// The cleaning stage alone: every key kept, stored as float (no compression), so what these
+// tests check is normalization, sign continuity and resampling.
+CleanOptions exact() {
+  CleanOptions o;
+  o.reduce = false;
+  o.quantize = QuantizeMode::Float;
+  return o;
+}
+
 constexpr double kPi = 3.14159265358979323846;
 
 // Rotation by `deg` degrees about +z, built by hand: (w, x, y, z) = (cos(a/2), 0, 0, sin(a/2)).
@@ -123,7 +132,7 @@ TEST(Clean, SignFlipsAreAllFixedAndPlaybackIsUnchanged) {
     stored.push_back(negate ? -canonical.back() : canonical.back());
   }
   Document doc = doc_with(track(Interpolation::Linear, times, stored));
-  const CleanReport report = clean_document(doc, {});
+  const CleanReport report = clean_document(doc, exact());
 
   ASSERT_EQ(report.animations.size(), 1u);
   ASSERT_EQ(report.animations[0].channels.size(), 1u);
@@ -159,7 +168,7 @@ TEST(Clean, NonUnitKeysAreCountedNormalizedAndWarned) {
   std::vector<glm::quat> values = {about_z(0) * 1.5f, about_z(30), about_z(60) * 0.5f,
                                    about_z(90) * 1.0005f};  // the last is within 1e-3: not counted
   Document doc = doc_with(track(Interpolation::Linear, {0.0f, 1.0f, 2.0f, 3.0f}, values));
-  const CleanReport report = clean_document(doc, {});
+  const CleanReport report = clean_document(doc, exact());
   const ChannelReport& c = report.animations[0].channels[0];
   EXPECT_EQ(c.normalized, 2u);
   EXPECT_EQ(report.totals.normalized, 2u);
@@ -177,7 +186,7 @@ TEST(Clean, NonUnitKeysAreCountedNormalizedAndWarned) {
 TEST(Clean, StrictRefusesNonUnitKeys) {
   Document doc = doc_with(
       track(Interpolation::Linear, {0.0f, 1.0f}, {about_z(0), about_z(30) * 1.01f}), "Run");
-  CleanOptions options;
+  CleanOptions options = exact();
   options.strict = true;
   try {
     clean_document(doc, options);
@@ -203,7 +212,7 @@ TEST(Clean, AllZeroOrNonFiniteKeyIsAnInputErrorNamingFileAnimationChannelAndKey)
     Document doc = doc_with(
         track(Interpolation::Linear, {0.0f, 1.0f, 2.0f}, {about_z(0), about_z(10), bad}), "Jump");
     try {
-      clean_document(doc, {});
+      clean_document(doc, exact());
       FAIL() << "expected an InputError";
     } catch (const InputError& e) {
       const std::string what = e.what();
@@ -224,7 +233,7 @@ TEST(Clean, CubicSplineAtSourceRateKeepsItsSigns) {
   t.out_tangents[2] = glm::quat(-0.5f, 0.0f, 0.25f, 0.0f);
   const RotationTrack source = t;
   Document doc = doc_with(t);
-  const CleanReport report = clean_document(doc, {});
+  const CleanReport report = clean_document(doc, exact());
   const ChannelReport& c = report.animations[0].channels[0];
   EXPECT_EQ(c.interpolation_in, Interpolation::CubicSpline);
   EXPECT_EQ(c.interpolation_out, Interpolation::CubicSpline);
@@ -249,7 +258,7 @@ TEST(Clean, Rate30PutsKeysOnTheExactGridAndKeepsTheLastKeyTime) {
   const int other = add_child_node(doc, "stepper");
   add_rotation(doc.animations[0], other,
                track(Interpolation::Step, {0.1f, 0.55f}, {about_z(0), -about_z(45)}));
-  CleanOptions options;
+  CleanOptions options = exact();
   options.rate_hz = 30.0;
   const CleanReport report = clean_document(doc, options);
 
@@ -284,7 +293,7 @@ TEST(Clean, Rate30PutsKeysOnTheExactGridAndKeepsTheLastKeyTime) {
 TEST(Clean, CubicSplineWithARateBecomesContinuousLinear) {
   Document doc = doc_with(track(Interpolation::CubicSpline, {0.0f, 0.5f, 1.0f},
                                 {about_z(0), about_z(40), -about_z(80)}));
-  CleanOptions options;
+  CleanOptions options = exact();
   options.rate_hz = 30.0;
   const CleanReport report = clean_document(doc, options);
   const RotationTrack& out = doc.animations[0].rotations[0].track;
@@ -306,7 +315,7 @@ TEST(Clean, NlerpResamplingErrorMatchesTheClosedForm) {
   ASSERT_NEAR(expected_deg, 0.9019, 1e-3);  // the "about 0.9 degrees at 90 degrees" of DESIGN.md
   for (double shell : {30.0, 60.0}) {
     Document doc = doc_with(track(Interpolation::Linear, {0.0f, 1.0f}, {about_z(0), about_z(90)}));
-    CleanOptions options;
+    CleanOptions options = exact();
     options.rate_hz = 4.0;
     options.interp = Blend::Nlerp;
     options.shell_mm = shell;
@@ -322,14 +331,14 @@ TEST(Clean, NlerpResamplingErrorMatchesTheClosedForm) {
   }
   // The same resampling with slerp is exact.
   Document doc = doc_with(track(Interpolation::Linear, {0.0f, 1.0f}, {about_z(0), about_z(90)}));
-  CleanOptions options;
+  CleanOptions options = exact();
   options.rate_hz = 4.0;
   EXPECT_LE(clean_document(doc, options).totals.max_angle_deg, 1e-3);
 }
 
 TEST(Clean, BadOptionsAreUsageErrors) {
   Document doc = doc_with(track(Interpolation::Linear, {0.0f, 1.0f}, {about_z(0), about_z(9)}));
-  CleanOptions options;
+  CleanOptions options = exact();
   options.rate_hz = 0.0;
   EXPECT_THROW(clean_document(doc, options), UsageError);
   options.rate_hz = -30.0;
@@ -342,7 +351,7 @@ TEST(Clean, BadOptionsAreUsageErrors) {
 TEST(Report, JsonHasTheStableNames) {
   Document doc = doc_with(track(Interpolation::Linear, {0.0f, 1.0f, 2.0f},
                                 {about_z(0), -about_z(10), about_z(20) * 2.0f}));
-  CleanReport report = clean_document(doc, {});
+  CleanReport report = clean_document(doc, exact());
   report.output = "out.glb";
   const auto j = nlohmann::json::parse(report_json(report));
   for (const char* key :
@@ -359,6 +368,10 @@ TEST(Report, JsonHasTheStableNames) {
   EXPECT_EQ(t["normalized"], 1);
   EXPECT_TRUE(t["max_angle_deg"].is_number());
   EXPECT_TRUE(t["max_object_mm"].is_number());
+  // 3 float keys: 3 x 16 bytes of values + 3 x 4 bytes of times, in and out (nothing compressed).
+  EXPECT_EQ(t["rotation_bytes_in"], 60);
+  EXPECT_EQ(t["rotation_bytes_out"], 60);
+  EXPECT_EQ(t["nodes_over_budget"], 0);
   const auto& a = j["animations"][0];
   EXPECT_EQ(a["index"], 0);
   EXPECT_EQ(a["name"], "Walk");
@@ -370,9 +383,15 @@ TEST(Report, JsonHasTheStableNames) {
   EXPECT_EQ(c["joint"], true);
   EXPECT_EQ(c["interpolation_in"], "LINEAR");
   EXPECT_EQ(c["interpolation_out"], "LINEAR");
-  for (const char* key :
-       {"keys_in", "keys_out", "flips_fixed", "normalized", "max_angle_deg", "max_object_mm"})
+  for (const char* key : {"keys_in", "keys_out", "flips_fixed", "normalized", "max_angle_deg",
+                          "max_object_mm", "encoding_in", "encoding_out", "meshopt_bits",
+                          "constant", "dropped", "tolerance_deg", "bytes_in", "bytes_out", "ratio"})
     EXPECT_TRUE(c.contains(key)) << key;
+  EXPECT_EQ(c["encoding_out"], "float");
+  EXPECT_EQ(c["bytes_out"], 60);
+  for (const char* key : {"max_error_mm", "player", "quantize", "reduce", "drop_rest",
+                          "shared_times", "meshopt", "joint_error_mm"})
+    EXPECT_TRUE(j["options"].contains(key)) << key;
   EXPECT_EQ(j["warnings"].size(), 1u);
 }
 
@@ -387,7 +406,7 @@ TEST(Report, TableShowsTheTenWorstChannelsAndCountsTheRest) {
                  track(Interpolation::Linear, {0.0f, 1.0f}, {about_z(0), about_z(10.0 * i)}));
   }
   doc.animations.push_back(anim);
-  CleanOptions options;
+  CleanOptions options = exact();
   options.rate_hz = 3.0;
   options.interp = Blend::Nlerp;
   const CleanReport report = clean_document(doc, options);

@@ -5,6 +5,7 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "gltf_builder.hpp"
 #include "rotclean/gltf_io.hpp"
@@ -172,14 +173,34 @@ TEST(Cli, ReportJsonHasTheStableTotals) {
   for (const Animation& a : doc.animations)
     for (const RotationChannel& rc : a.rotations) keys += rc.source_keys, channels += 1;
   EXPECT_EQ(t["keys_in"], keys);
-  EXPECT_EQ(t["keys_out"], keys);  // --rate source keeps every key
   EXPECT_EQ(t["channels"], channels);
+  // The default compresses: the output file holds the keys and bytes the report counts
+  // (rotation outputs plus their time inputs, each accessor once), within the budget.
+  const Document written = load(out);
+  auto rotation_data = [](const Document& d, std::size_t& keys_out) {
+    std::size_t bytes = 0;
+    std::set<int> inputs;
+    for (const Animation& a : d.animations)
+      for (const ChannelInfo& c : a.channels) {
+        if (c.path != Path::Rotation) continue;
+        keys_out += c.keys;
+        const std::size_t size = c.component_type == 5126 ? 4 : c.component_type == 5122 ? 2 : 1;
+        bytes += c.keys * 4 * size * (c.interpolation == Interpolation::CubicSpline ? 3 : 1);
+        if (inputs.insert(c.input_accessor).second) bytes += 4 * c.keys;
+      }
+    return bytes;
+  };
+  std::size_t keys_src = 0, keys_out = 0;
+  EXPECT_EQ(t["rotation_bytes_in"], rotation_data(doc, keys_src));
+  EXPECT_EQ(t["rotation_bytes_out"], rotation_data(written, keys_out));
+  EXPECT_EQ(t["keys_out"], keys_out);
+  EXPECT_LT(t["rotation_bytes_out"].get<std::size_t>(), t["rotation_bytes_in"].get<std::size_t>());
+  EXPECT_LE(t["max_object_mm"].get<double>(), 0.1);
   EXPECT_EQ(t["animations"], doc.animations.size());
   std::size_t row_keys = 0;
   for (const auto& a : j["animations"])
     for (const auto& c : a["channels"]) row_keys += c["keys_in"].get<std::size_t>();
   EXPECT_EQ(row_keys, keys);
-  EXPECT_LE(t["max_angle_deg"].get<double>(), 1e-3);
   EXPECT_EQ(j["input"], in.string());
   EXPECT_EQ(j["output"], out.string());
   EXPECT_GT(j["seconds"].get<double>(), 0.0);

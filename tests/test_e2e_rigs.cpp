@@ -11,6 +11,9 @@
 #include <nlohmann/json.hpp>
 
 #include "rotclean/gltf_io.hpp"
+#include "rotclean/metric.hpp"
+#include "rotclean/quat.hpp"
+#include "rotclean/skeleton.hpp"
 #include "test_util.hpp"
 
 namespace rotclean {
@@ -85,7 +88,7 @@ class Rig : public ::testing::TestWithParam<std::string> {
 TEST_P(Rig, SourceRateIsValidExactAndLeavesOtherChannelsAlone) {
   // Keep the container of the input (.gltf outputs take their resources along).
   const fs::path out = dir_ / ("clean" + input_.extension().string());
-  const auto report = clean(out, {"--rate", "source"});
+  const auto report = clean(out, {"--rate", "source", "--no-reduce", "--quantize", "float"});
   ASSERT_TRUE(report.contains("totals"));
   expect_valid(out);
   const auto& t = report["totals"];
@@ -140,6 +143,54 @@ TEST_P(Rig, Rate30IsValid) {
       EXPECT_EQ(rc.track.times.back(), source_.animations[a].end);
     }
   }
+}
+
+// The default: reduce + quantize within 0.1 mm. The file as written, loaded back and measured
+// here (independently of the report), stays within the budget on a 1 kHz grid; the report's
+// figure is that measurement; nothing else moves; the file is valid and smaller.
+TEST_P(Rig, DefaultCompressionHoldsTheBudgetAsWritten) {
+  const fs::path out = dir_ / ("small" + input_.extension().string());
+  const auto report = clean(out, {});
+  ASSERT_TRUE(report.contains("totals"));
+  expect_valid(out);
+  const auto& t = report["totals"];
+  EXPECT_LE(t["max_object_mm"].get<double>(), 0.1);
+  EXPECT_EQ(t["nodes_over_budget"].get<int>(), 0);
+  EXPECT_LE(t["rotation_bytes_out"].get<double>(), t["rotation_bytes_in"].get<double>());
+
+  const Document cleaned = load(out);
+  const Skeleton skeleton = make_skeleton(source_);
+  ASSERT_EQ(cleaned.animations.size(), source_.animations.size());
+  double worst = 0.0;
+  for (std::size_t a = 0; a < source_.animations.size(); ++a) {
+    const Animation& s = source_.animations[a];
+    const Animation& c = cleaned.animations[a];
+    EXPECT_EQ(s.start, c.start) << "animation " << a;
+    EXPECT_EQ(s.end, c.end) << "animation " << a << ": the duration never changes";
+    expect_same_vec3_tracks(s.translations, c.translations, "translation");
+    expect_same_vec3_tracks(s.scales, c.scales, "scale");
+    ASSERT_EQ(s.rotations.size(), c.rotations.size());
+    // The reference is the source as the report defines it: keys normalized (a player's view
+    // of a key a few 1e-4 off unit length differs by float noise), signs as written.
+    std::vector<RotationTrack> normalized;
+    for (const RotationChannel& rc : s.rotations) {
+      normalized.push_back(rc.track);
+      normalize_keys(normalized.back().values);
+    }
+    std::vector<const RotationTrack*> ref, cand;
+    for (std::size_t k = 0; k < s.rotations.size(); ++k) {
+      ref.push_back(&normalized[k]);
+      cand.push_back(&c.rotations[k].track);
+      EXPECT_EQ(s.rotations[k].node, c.rotations[k].node);
+    }
+    MeasureOptions mo;
+    mo.grid_hz = 1000.0;
+    for (const NodeError& e : measure(skeleton, s, ref, cand, mo))
+      worst = std::max(worst, e.max_object_mm);
+  }
+  EXPECT_LE(worst, 0.1) << "measured from the written file";
+  EXPECT_NEAR(worst, t["max_object_mm"].get<double>(), 1e-3 + 0.02 * worst)
+      << "the report states what the file does";
 }
 
 INSTANTIATE_TEST_SUITE_P(Bundled, Rig, ::testing::ValuesIn(bundled_rigs()),

@@ -178,17 +178,26 @@ json canonical(const Loaded& l) {
       for (const char* key : {"name", "extras", "extensions"})
         if (a.contains(key)) ca[key] = a[key];
       ca["channels"] = json::array();
+      // The animation's time range (its duration never changes, whatever compression does).
+      double first = 1e30, last = -1e30;
+      for (const auto& ch : a["channels"]) {
+        const json& acc =
+            l.j["accessors"][a["samplers"].at(ch["sampler"].get<int>())["input"].get<int>()];
+        if (acc.contains("min")) first = std::min(first, acc["min"][0].get<double>());
+        if (acc.contains("max")) last = std::max(last, acc["max"][0].get<double>());
+      }
+      // (to 1e-4 s: some sources' min/max are rounded, and the loader repairs them)
+      ca["range"] = {std::round(first * 1e4) / 1e4, std::round(last * 1e4) / 1e4};
       for (const auto& ch : a["channels"]) {
         const json& s = a["samplers"].at(ch["sampler"].get<int>());
         const bool rotation = ch["target"].value("path", "") == "rotation";
-        json cs = {{"interpolation", s.value("interpolation", "LINEAR")},
-                   {"input", canon_accessor(l, s["input"], false)}};
-        // A rewritten track gets fresh accessors (DESIGN.md): their names do not carry over.
-        if (rotation) cs["input"].erase("name");
-        // Rotation outputs are rewritten (normalized, sign-continuous, float): only their key
-        // count is invariant here; their values are compared numerically elsewhere.
-        cs["output"] = rotation ? json{{"count", l.j["accessors"][s["output"].get<int>()]["count"]}}
-                                : canon_accessor(l, s["output"], false);
+        json cs = {{"interpolation", s.value("interpolation", "LINEAR")}};
+        // Rotation tracks are rewritten (normalized, sign-continuous, reduced, quantized) into
+        // fresh accessors (DESIGN.md): their keys are compared numerically elsewhere.
+        if (!rotation) {
+          cs["input"] = canon_accessor(l, s["input"], false);
+          cs["output"] = canon_accessor(l, s["output"], false);
+        }
         json cc = {{"target", ch["target"]}, {"sampler", cs}};
         for (const char* key : {"extras", "extensions"})
           if (ch.contains(key)) cc[key] = ch[key];

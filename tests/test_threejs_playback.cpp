@@ -3,8 +3,8 @@
 // rotclean's report claims. Independent of rotclean's own sampling, FK and metric code.
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "test_util.hpp"
 
@@ -18,20 +18,26 @@ struct Rig {
 };
 
 const Rig kRigs[] = {
-    {"CesiumMan/CesiumMan.glb"},       {"Fox/Fox.glb"},
-    {"RiggedFigure/RiggedFigure.glb"}, {"RiggedSimple/RiggedSimple.glb"},
-    {"InterpolationTest/InterpolationTest.glb"}, {"RecursiveSkeletons/RecursiveSkeletons.glb"},
-    {"SimpleSkin/SimpleSkin.gltf"},    {"AnimatedCube/AnimatedCube.gltf"},
+    {"CesiumMan/CesiumMan.glb"},
+    {"Fox/Fox.glb"},
+    {"RiggedFigure/RiggedFigure.glb"},
+    {"RiggedSimple/RiggedSimple.glb"},
+    {"InterpolationTest/InterpolationTest.glb"},
+    {"RecursiveSkeletons/RecursiveSkeletons.glb"},
+    {"SimpleSkin/SimpleSkin.gltf"},
+    {"AnimatedCube/AnimatedCube.gltf"},
     {"BoxAnimated/BoxAnimated.gltf"},
 };
 
-fs::path compare_script() { return fs::path(ROTCLEAN_VALIDATOR).parent_path().parent_path() / "threejs" / "compare.mjs"; }
+fs::path compare_script() {
+  return fs::path(ROTCLEAN_VALIDATOR).parent_path().parent_path() / "threejs" / "compare.mjs";
+}
 
 nlohmann::json three_compare(const fs::path& a, const fs::path& b) {
   // --normalize: rotclean's metric compares rotations; a source key slightly off unit length
   // (SimpleSkin has some) would otherwise show up as a scale that three.js applies literally.
-  RunResult r = run({"node", compare_script().string(), a.string(), b.string(), "--rate", "1000",
-                     "--normalize"});
+  RunResult r = run(
+      {"node", compare_script().string(), a.string(), b.string(), "--rate", "1000", "--normalize"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   auto j = nlohmann::json::parse(r.out, nullptr, false);
   EXPECT_FALSE(j.is_discarded()) << r.out << r.err;
@@ -52,8 +58,9 @@ TEST_P(ThreePlayback, SourceRateIsInvisibleToThreeJs) {
   fs::path in = testdata(GetParam().file);
   fs::path out = tmp / ("out" + in.extension().string());
   fs::path report = tmp / "report.json";
-  RunResult r = run_cli({"clean", in.string(), "-o", out.string(), "--rate", "source", "--report",
-                         report.string(), "--quiet"});
+  RunResult r =
+      run_cli({"clean", in.string(), "-o", out.string(), "--rate", "source", "--no-reduce",
+               "--quantize", "float", "--report", report.string(), "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto three = three_compare(in, out);
   // Float noise only, with one caveat: three.js slerps the source's keys as stored, and some rigs
@@ -73,8 +80,8 @@ TEST_P(ThreePlayback, ResampledErrorMatchesWhatThreeJsSees) {
   fs::path in = testdata(GetParam().file);
   fs::path out = tmp / "out.glb";
   fs::path report = tmp / "report.json";
-  RunResult r = run_cli({"clean", in.string(), "-o", out.string(), "--rate", "30", "--report",
-                         report.string(), "--quiet"});
+  RunResult r = run_cli({"clean", in.string(), "-o", out.string(), "--rate", "30", "--no-reduce",
+                         "--quantize", "float", "--report", report.string(), "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto three = three_compare(in, out);
   auto rep = read_json(report);
@@ -84,11 +91,31 @@ TEST_P(ThreePlayback, ResampledErrorMatchesWhatThreeJsSees) {
   EXPECT_NEAR(claimed, seen, std::max(0.005, 0.05 * seen)) << three.dump();
 }
 
-INSTANTIATE_TEST_SUITE_P(Rigs, ThreePlayback, ::testing::ValuesIn(kRigs),
-                         [](const auto& info) {
-                           std::string n = fs::path(info.param.file).stem().string();
-                           return n;
-                         });
+// The default (reduce + quantize within 0.1 mm): three.js, playing the compressed file against
+// the original on a 1 kHz grid, sees the budget held (up to its own float32 arithmetic) and the
+// error the report states.
+TEST_P(ThreePlayback, DefaultCompressionHoldsTheBudgetInThreeJs) {
+  TempDir tmp;
+  fs::path in = testdata(GetParam().file);
+  fs::path out = tmp / "out.glb";
+  fs::path report = tmp / "report.json";
+  RunResult r =
+      run_cli({"clean", in.string(), "-o", out.string(), "--report", report.string(), "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto three = three_compare(in, out);
+  auto rep = read_json(report);
+  ASSERT_FALSE(rep.is_discarded());
+  const double claimed = rep["totals"]["max_object_mm"].get<double>();
+  const double seen = three["max_object_mm"].get<double>();
+  EXPECT_LE(claimed, 0.1);
+  EXPECT_LE(seen, 0.105) << three.dump();
+  EXPECT_NEAR(claimed, seen, std::max(0.01, 0.05 * seen)) << three.dump();
+}
+
+INSTANTIATE_TEST_SUITE_P(Rigs, ThreePlayback, ::testing::ValuesIn(kRigs), [](const auto& info) {
+  std::string n = fs::path(info.param.file).stem().string();
+  return n;
+});
 
 }  // namespace
 }  // namespace rotclean::test
