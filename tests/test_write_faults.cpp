@@ -80,6 +80,14 @@ std::vector<std::string> nonempty_lines(const std::string& text) {
   return lines;
 }
 
+// The big rig is cleaned keeping every key as float (--no-reduce --quantize float): these tests
+// are about the writer, so the output must stay as large as the input (the default compression
+// turns this smooth turn into a few keys, and written fast there is nothing to kill mid-write).
+std::vector<std::string> big_clean_argv(const fs::path& in, const fs::path& out) {
+  return {cli_path().string(), "clean",       in.string(),  "-o",   out.string(),
+          "--quiet",           "--no-reduce", "--quantize", "float"};
+}
+
 struct KillOutcome {
   bool killed_mid_write = false;  // SIGKILLed while a temporary file existed beside the output
   bool finished = false;          // exited before we killed it
@@ -90,8 +98,7 @@ struct KillOutcome {
 KillOutcome kill_while_writing(const fs::path& in, const fs::path& out,
                                std::chrono::microseconds delay) {
   const auto before = listing(out.parent_path());
-  pid_t pid =
-      start_child({cli_path().string(), "clean", in.string(), "-o", out.string(), "--quiet"});
+  pid_t pid = start_child(big_clean_argv(in, out));
   KillOutcome k;
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(300);
   int status = 0;
@@ -147,8 +154,7 @@ TEST(WriteFaults, SigkillMidWriteLeavesOldGlbOrNothing) {
   EXPECT_GE(mid_write, 3) << "the kills never landed while the output was being written";
   RecordProperty("killed_mid_write", mid_write);
   // Uninterrupted, it completes.
-  ChildResult r =
-      run_child({cli_path().string(), "clean", in.string(), "-o", out.string(), "--quiet"});
+  ChildResult r = run_child(big_clean_argv(in, out));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(load(out).animations.at(0).rotations.at(0).track.times.size(), kBigKeys);
 }
