@@ -138,6 +138,7 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
 
   const Skeleton skeleton = make_skeleton(doc);
   const bool compress = compresses(options);
+  const std::string budget = compress ? detail::budget_key(options) : std::string();
   const std::vector<std::pair<int, double>> node_errors =
       compress ? resolve_joints(doc, options, report.warnings)
                : std::vector<std::pair<int, double>>{};
@@ -183,6 +184,10 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
         st.track = rc.track;  // decoded codes, not normalized: they re-encode to themselves
         make_continuous(st.track.values);
       }
+      st.keep = compress && !rc.compressed_at.empty() && rc.compressed_at == budget &&
+                source.interpolation != Interpolation::CubicSpline &&
+                (st.usable || rc.encoding == Encoding::Float) &&
+                (!options.rate_hz || source.interpolation == Interpolation::Step);
 
       ChannelReport cr;
       cr.animation = static_cast<int>(ai);
@@ -245,8 +250,10 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       }
       // Float unless compression picks a smaller storage: the report measures exactly what
       // is written.
+      if (st.keep && !st.usable) st.track = rc.track;  // float keys: the cleaned ones
       rc.encoding = Encoding::Float;
       rc.meshopt_bits = 0;
+      rc.compressed_at.clear();  // compression marks what it compressed
       ar.channels.push_back(std::move(cr));
     }
 

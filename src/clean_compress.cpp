@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <optional>
 
@@ -268,6 +269,11 @@ struct Compressor {
         out[i].write = out[i].played = src;
         continue;
       }
+      if (i < stored.size() && stored[i].keep) {
+        out[i].write = out[i].played = stored[i].track;
+        out[i].encoding = stored[i].encoding;
+        continue;
+      }
       const double tol = tols[static_cast<std::size_t>(node)].angle_rad;
       if (options.shared_times && src.interpolation == Interpolation::Linear) {
         shared.push_back(i);
@@ -466,6 +472,21 @@ void loosen(const Skeleton& skeleton, const BudgetOptions& bo, const std::vector
 
 }  // namespace
 
+std::string budget_key(const CleanOptions& o) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "max_error_mm=%.9g;shell_mm=%.9g;player=%s;quantize=%s;reduce=%d;meshopt=%d;"
+                "shared_times=%d",
+                o.max_error_mm, o.shell_mm, to_string(o.player), to_string(o.quantize),
+                o.reduce ? 1 : 0, o.write.meshopt ? 1 : 0, o.shared_times ? 1 : 0);
+  std::string key = buf;
+  for (const auto& [name, mm] : o.joint_error_mm) {
+    std::snprintf(buf, sizeof buf, "%.9g", mm);
+    key += ";joint:" + name + "=" + buf;
+  }
+  return key;
+}
+
 std::vector<double> node_bounds_mm(std::size_t nodes, double max_error_mm,
                                    const std::vector<std::pair<int, double>>& node_error_mm) {
   std::vector<double> b(nodes, max_error_mm);
@@ -509,7 +530,8 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& do
   bo.animated.assign(n, false);
   for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
     const int node = anim.rotations[i].node;
-    if (node >= 0 && static_cast<std::size_t>(node) < n && compressible(cleaned[i]))
+    if (node >= 0 && static_cast<std::size_t>(node) < n && compressible(cleaned[i]) &&
+        !(i < stored.size() && stored[i].keep))
       bo.animated[static_cast<std::size_t>(node)] = true;
   }
   const std::vector<double> bound = node_bounds_mm(n, options.max_error_mm, node_error_mm);
@@ -565,6 +587,8 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& do
     rc.encoding = c.encoding;
     rc.meshopt_bits = c.meshopt_bits;
     rc.remove = c.dropped;
+    const bool kept = i < stored.size() && stored[i].keep;
+    rc.compressed_at = c.tolerance_rad > 0.0 || kept ? budget_key(options) : std::string();
     outcome.tracks.push_back(std::move(t));
   }
   return outcome;

@@ -40,7 +40,13 @@ struct StoredTrack {
   RotationTrack track;
   Encoding encoding = Encoding::Float;
   bool usable = false;  // integer storage, same key times as the cleaned track
+  // The track carries rotclean's mark for this very budget (RotationChannel::compressed_at):
+  // it is kept as stored, taking no share of the budget.
+  bool keep = false;
 };
+
+// The mark compressed tracks carry: every option that decides their keys and storage.
+std::string budget_key(const CleanOptions& options);
 
 // Compresses anim.rotations in place (their tracks, encodings, meshopt bits and remove flags)
 // against `cleaned` (the tracks as cleaned, one per anim.rotations) and `reference` (the source

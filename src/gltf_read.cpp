@@ -656,6 +656,15 @@ struct Loader {
             r.encoding = Encoding::Int8;
           else
             r.encoding = Encoding::Float;
+          // rotclean's own mark: the budget this output was compressed at (see document.hpp).
+          if (const json& acc = array("accessors")[std::size_t(sampler.output)]; acc.is_object()) {
+            auto ex = acc.find("extras");
+            if (ex != acc.end() && ex->is_object()) {
+              auto mark = ex->find("rotclean_budget");
+              if (mark != ex->end() && mark->is_string())
+                r.compressed_at = mark->get<std::string>();
+            }
+          }
           out.rotations.push_back(std::move(r));
         } else if (path != Path::Weights) {
           Vec3Channel t;

@@ -359,6 +359,7 @@ struct Builder {
       enc = Encoding::Float;  // tangents beyond [-1, 1] cannot be stored normalized
     std::vector<std::uint8_t> bytes;
     json a = {{"count", c.size() / 4}, {"type", "VEC4"}};
+    if (!r.compressed_at.empty()) a["extras"] = {{"rotclean_budget", r.compressed_at}};
     if (options.meshopt && enc == Encoding::Int16 && r.meshopt_bits > 0 && !cubic) {
       // The QUATERNION filter: exactly meshopt_quat_encode(values, bits), the keys the pipeline
       // measured through meshopt_quat_roundtrip (CUBICSPLINE tangents are not unit quaternions

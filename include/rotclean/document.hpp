@@ -56,7 +56,7 @@ struct RotationChannel {
   int channel = -1;  // index in the source animation's channels
   int node = -1;
   int sampler = -1;
-  int input_accessor = -1;   // source accessors
+  int input_accessor = -1;  // source accessors
   int output_accessor = -1;
   Interpolation source_interpolation = Interpolation::Linear;
   std::size_t source_keys = 0;
@@ -66,7 +66,12 @@ struct RotationChannel {
   // EXT_meshopt_compression's QUATERNION filter at this many bits (4..16); track.values are
   // then the keys to encode, and players read meshopt_quat_roundtrip(values, bits). 0: no filter.
   int meshopt_bits = 0;
-  bool remove = false;                  // the writer drops this channel (e.g. --drop-rest)
+  bool remove = false;  // the writer drops this channel (e.g. --drop-rest)
+  // The error budget these keys were compressed at, as rotclean marks its outputs (output
+  // accessor extras "rotclean_budget"): the loader reads it, the writer writes it. A clean at
+  // the same budget keeps such a track as stored, so cleaning a cleaned file changes nothing
+  // (a second pass would otherwise spend a second budget on top of the first).
+  std::string compressed_at;
 };
 
 struct Vec3Channel {
@@ -76,13 +81,13 @@ struct Vec3Channel {
 };
 
 struct Animation {
-  std::string name;  // may be empty
-  std::vector<ChannelInfo> channels;          // all channels, source order
-  std::vector<RotationChannel> rotations;     // rotation channels, source order
-  std::vector<Vec3Channel> translations;      // for forward kinematics
-  std::vector<Vec3Channel> scales;            // for forward kinematics
-  float start = 0.0f;  // first key time over all channels
-  float end = 0.0f;    // last key time over all channels
+  std::string name;                        // may be empty
+  std::vector<ChannelInfo> channels;       // all channels, source order
+  std::vector<RotationChannel> rotations;  // rotation channels, source order
+  std::vector<Vec3Channel> translations;   // for forward kinematics
+  std::vector<Vec3Channel> scales;         // for forward kinematics
+  float start = 0.0f;                      // first key time over all channels
+  float end = 0.0f;                        // last key time over all channels
 };
 
 // What the loader repaired (each also produces a warning; --strict refuses them instead).
