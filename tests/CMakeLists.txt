@@ -21,4 +21,11 @@ target_compile_definitions(rotclean_tests PRIVATE
   ROTCLEAN_CLI="$<TARGET_FILE:rotclean_cli>"
   ROTCLEAN_VALIDATOR="${PROJECT_SOURCE_DIR}/tools/validator/validate.mjs")
 add_dependencies(rotclean_tests rotclean_cli)
-gtest_discover_tests(rotclean_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+# A hung test fails after 5 minutes; AddressSanitizer + UBSan slow the code several-fold (the Fox
+# malformed suite: 20 s plain, 180 s sanitized), so the sanitized build allows 15.
+if(ROTCLEAN_SANITIZE)
+  set(ROTCLEAN_TEST_TIMEOUT 900)
+else()
+  set(ROTCLEAN_TEST_TIMEOUT 300)
+endif()
+gtest_discover_tests(rotclean_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ROTCLEAN_TEST_TIMEOUT})

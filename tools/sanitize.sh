@@ -21,9 +21,10 @@ cmake --build "$build" -j"$jobs" > "$build.build.log" 2>&1 || { tail -n 60 "$bui
 export ASAN_OPTIONS="detect_leaks=1:exitcode=86${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:exitcode=87${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
 export ROTCLEAN_SANITIZED=1
+# Per-test timeout: tests/CMakeLists.txt (15 minutes under ROTCLEAN_SANITIZE, 5 otherwise).
 log="$build/ctest.log"
 set +e
-(cd "$build" && ctest --output-on-failure -j"$jobs" --timeout 1500) > "$log" 2>&1
+(cd "$build" && ctest --output-on-failure -j"$jobs") > "$log" 2>&1
 rc=$?
 set -e
 count=$(grep -oE 'tests passed, [0-9]+ tests failed out of [0-9]+' "$log" | grep -oE '[0-9]+$' || echo 0)
