@@ -257,6 +257,7 @@ ModeDiff evaluate(const Document& doc, const Skeleton& skeleton, const Compariso
   MeasureOptions grid_options;
   grid_options.shell_mm = options.shell_mm;
   grid_options.subdivisions = options.subdivisions;
+  grid_options.grid_hz = options.grid_hz;
   std::vector<const RotationTrack*> cand_keys;
   for (const Candidate* c : cmp.cand) cand_keys.push_back(&c->track);
   const std::vector<float> grid = dense_grid(*cmp.anim, cmp.ref, cand_keys, grid_options);
@@ -450,6 +451,8 @@ void validate(const DiffOptions& options) {
   if (options.rate_hz && (!(*options.rate_hz > 0.0) || !std::isfinite(*options.rate_hz)))
     throw UsageError("the rate must be a positive number of Hz");
   if (options.subdivisions < 0) throw UsageError("subdivisions must be >= 0");
+  if (!(std::isfinite(options.grid_hz) && options.grid_hz >= 0.0))
+    throw UsageError("--grid-hz must be a non-negative number of Hz");
 }
 
 }  // namespace

@@ -40,6 +40,7 @@ struct DiffOptions {
   std::optional<double> rate_hz;  // resample each mode at this rate; nullopt plays the keys
   double shell_mm = 30.0;         // virtual vertex distance (30 mm), as clean --shell-mm
   int subdivisions = 4;           // grid points between consecutive keys, as clean measures
+  double grid_hz = 0.0;           // also sample a uniform grid at this rate (0 = off)
   bool keep_series = false;       // keep the error time series (for CSV and SVG)
   bool keep_path = false;         // keep the worst joint's virtual vertex path (for SVG)
 };

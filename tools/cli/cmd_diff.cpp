@@ -8,8 +8,8 @@
 #include <optional>
 #include <string>
 
-#include "cli_util.hpp"
 #include "clean_flags.hpp"
+#include "cli_util.hpp"
 #include "commands.hpp"
 #include "rotclean/diff.hpp"
 #include "rotclean/diff_svg.hpp"
@@ -25,6 +25,7 @@ struct DiffArgs {
   std::string modes = "slerp,nlerp";
   std::string rate = "source";
   double shell_mm = 30.0;
+  double grid_hz = 0.0;
   int top = 10;
   std::string json;
   std::string csv;
@@ -46,6 +47,7 @@ int run_diff(const DiffArgs& args, bool modes_given, bool rate_given) {
   options.modes = parse_diff_modes(args.modes);
   options.rate_hz = parse_rate(args.rate);
   options.shell_mm = args.shell_mm;
+  options.grid_hz = args.grid_hz;
   options.keep_series = !args.csv.empty() || !args.svg.empty();
   options.keep_path = !args.svg.empty();
   if (!args.b.empty() && (modes_given || rate_given))
@@ -115,6 +117,10 @@ CLI::App* add_diff_command(CLI::App& app, Handler& handler) {
                    ->default_str("source")
                    ->type_name("HZ|source")
                    ->check(rate_validator());
+  cmd->add_option("--grid-hz", args->grid_hz,
+                  "Also measure on a uniform grid at HZ (e.g. 1000), beside every key and the "
+                  "points between keys")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--shell-mm", args->shell_mm,
                   "Virtual vertex distance for the object-space error, in millimetres")
       ->default_str("30")
