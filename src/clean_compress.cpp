@@ -252,7 +252,14 @@ struct Compressor {
     if (encoded_bytes(st.track.times.size(), st.encoding) >
         encoded_bytes(c.write.times.size(), c.encoding))
       return;
+    // Stored integers point the right way but are not unit length, and a player that does not
+    // renormalize scales by about 1 + 2 |length - 1|: that must fit the tolerance too (on a
+    // rig 100 units tall it often does not).
     const double tol = c.tolerance_rad;
+    for (const glm::quat& q : st.track.values) {
+      const glm::dquat d(q);
+      if (2.0 * std::abs(std::sqrt(glm::dot(d, d)) - 1.0) > tol) return;
+    }
     c = Candidate{};
     c.write = c.played = st.track;
     c.encoding = st.encoding;
@@ -383,8 +390,15 @@ struct Compressor {
       QuantizeOptions qo;
       qo.tolerance_rad = tol;
       qo.accept = [&](std::span<const glm::quat> decoded) {
+        double len = 0.0;  // a player that does not renormalize scales by 1 + 2 |len - 1|
+        for (const glm::quat& q : decoded) {
+          const glm::dquat d(q);
+          len = std::max(len, std::abs(std::sqrt(glm::dot(d, d)) - 1.0));
+        }
         return max_angle_error(src.times, src.values, kept, decoded, options.player,
-                               ro.subdivisions) <= tol;
+                               ro.subdivisions) +
+                   2.0 * len <=
+               tol;
       };
       QuantizedTrack q = choose_encoding(values[k], options.quantize, qo);
       Candidate& c = out[idx[k]];

@@ -157,6 +157,17 @@ QuantizedTrack choose_encoding(std::span<const glm::quat> values, QuantizeMode m
   return out;
 }
 
+namespace {
+double max_length_error(std::span<const glm::quat> keys) {
+  double worst = 0.0;
+  for (const glm::quat& q : keys) {
+    const glm::dquat d(q);
+    worst = std::max(worst, std::abs(std::sqrt(glm::dot(d, d)) - 1.0));
+  }
+  return worst;
+}
+}  // namespace
+
 std::size_t encoded_bytes(std::size_t keys, Encoding encoding) {
   const std::size_t value = encoding == Encoding::Int8 ? 4 : encoding == Encoding::Int16 ? 8 : 16;
   return keys * (4 + value);
@@ -208,8 +219,12 @@ CompressedTrack compress_track(std::span<const float> times, std::span<const glm
     } else {
       QuantizeOptions qo;
       qo.tolerance_rad = budget;
+      // A player that does not renormalize scales by about 1 + 2 |length - 1|, which moves a
+      // vertex as far as an angle error of that size: both count in the budget.
       qo.accept = [&](std::span<const glm::quat> decoded) {
-        return max_angle_error(times, values, r.times, decoded, player, sub) <= budget;
+        return max_angle_error(times, values, r.times, decoded, player, sub) +
+                   2.0 * max_length_error(decoded) <=
+               budget;
       };
       auto q = quantize_keys(r.values, enc, qo);
       if (!q) continue;
