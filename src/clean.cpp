@@ -301,7 +301,7 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
         out_ptrs.push_back(played.empty() ? &anim.rotations[ri].track : &played[ri]);
       }
       MeasureOptions mo = measure_options;
-      if (compress) mo.grid_hz = 1000.0;  // the budget is checked on a 1 kHz grid too
+      if (compress) mo.grid_hz = detail::final_grid_hz(anim);  // 1 kHz too (see there)
       const std::vector<NodeError> errors =
           detail::measure_for_player(skeleton, anim, ref_ptrs, out_ptrs, mo, options.player);
       const std::vector<double> bound =

@@ -28,8 +28,9 @@ namespace {
 
 constexpr double kTarget = 0.95;       // refinement keeps the full pose within 95 % of a bound
 constexpr double kFinalGridHz = 1000;  // the final check also samples on a 1 kHz grid
+constexpr double kMaxFinalSamples = 2e5;
 constexpr int kTightenRounds = 4;
-constexpr int kLoosenRounds = 4;
+constexpr int kLoosenRounds = 2;
 constexpr double kHuge = 1e30;
 constexpr double kMinDot = 1e-5;  // a decoded pair's |dot| a float player cannot misread
 
@@ -486,6 +487,11 @@ void loosen(const Skeleton& skeleton, const BudgetOptions& bo, const std::vector
 
 }  // namespace
 
+double final_grid_hz(const Animation& anim) {
+  const double duration = double(anim.end) - double(anim.start);
+  return duration * kFinalGridHz <= kMaxFinalSamples ? kFinalGridHz : kMaxFinalSamples / duration;
+}
+
 std::string budget_key(const CleanOptions& o) {
   char buf[256];
   std::snprintf(buf, sizeof buf,
@@ -579,7 +585,7 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& do
 
   // The final check: the full pose on the dense grid and at 1 kHz.
   for (int round = 0;; ++round) {
-    std::vector<double> mm = object_mm(comp.measure(cands, kFinalGridHz));
+    std::vector<double> mm = object_mm(comp.measure(cands, final_grid_hz(anim)));
     ++evaluations;
     if (within(mm, bound, 1.0) || round == kTightenRounds) break;
     tighten(skeleton, mm, bo, tols, 0.8);

@@ -45,6 +45,10 @@ struct StoredTrack {
   bool keep = false;
 };
 
+// The uniform grid rate of the final check: 1 kHz, lowered for clips so long that it would
+// exceed 200,000 samples (the dense grid of every key and 4 points between still applies).
+double final_grid_hz(const Animation& anim);
+
 // The mark compressed tracks carry: every option that decides their keys and storage.
 std::string budget_key(const CleanOptions& options);
 

@@ -55,6 +55,12 @@ inline Result run_one(const std::uint8_t* data, std::size_t size,
     Document doc = load_from_memory(bytes, name, base_dir);
     CleanOptions options;
     if (resample && resampling_is_fair(doc, 30.0)) options.rate_hz = 30.0;
+    // Compression (the default) on half the inputs; the other half only cleans, which keeps the
+    // executions per second up where the full-pose checks of compression dominate.
+    if ((size / 2) % 2 == 1) {
+      options.reduce = false;
+      options.quantize = QuantizeMode::Float;
+    }
     stage = "clean";
     clean_document(doc, options);
     stage = "write";
@@ -65,7 +71,9 @@ inline Result run_one(const std::uint8_t* data, std::size_t size,
     Document again = load_from_memory(out, "fuzz-out.glb", base_dir, strict);
     stage = "clean of rotclean's own output";
     CleanOptions again_options;
-    again_options.strict = true;
+    again_options.strict = true;  // rotclean's own output needs no repair, compressed or not
+    again_options.reduce = false;
+    again_options.quantize = QuantizeMode::Float;
     clean_document(again, again_options);
     stage = "write of rotclean's own output";
     (void)write_glb_to_memory(again);
