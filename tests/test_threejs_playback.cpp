@@ -34,10 +34,11 @@ fs::path compare_script() {
 }
 
 nlohmann::json three_compare(const fs::path& a, const fs::path& b) {
-  // --normalize: rotclean's metric compares rotations; a source key slightly off unit length
-  // (SimpleSkin has some) would otherwise show up as a scale that three.js applies literally.
-  RunResult r = run(
-      {"node", compare_script().string(), a.string(), b.string(), "--rate", "1000", "--normalize"});
+  // --normalize-original: the source as the spec means it (unit rotations; SimpleSkin has keys
+  // a few 1e-4 off). The cleaned file is played exactly as three.js plays it: keys as decoded,
+  // never renormalized, so a key's length error is part of the error measured.
+  RunResult r = run({"node", compare_script().string(), a.string(), b.string(), "--rate", "1000",
+                     "--normalize-original"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   auto j = nlohmann::json::parse(r.out, nullptr, false);
   EXPECT_FALSE(j.is_discarded()) << r.out << r.err;

@@ -4,10 +4,13 @@
 // local +-x, +-y, +-z axes; the error is their largest displacement in model space, in mm. Also
 // reports the largest local rotation angle (degrees) between matching nodes.
 //
-// usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM] [--normalize]
-// --normalize: normalize every node's quaternion after the mixer sets it, as engines that
-// renormalize do (three.js itself plays slightly non-unit source keys as they are, which scales
-// the joint's matrix by |q|^2 — a difference in the source, not a rotation error).
+// usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM] [--normalize-original]
+// Times: a uniform grid at --rate (1 kHz default) plus every key time of both clips.
+// --normalize-original: normalize the ORIGINAL's quaternions after the mixer sets them (the
+// source as the spec means it: unit rotations). The MODIFIED file is always played exactly as
+// three.js plays it, keys as decoded and never renormalized: a key of length 1 + e makes three's
+// compose() build I + |q|^2 (R - I), a distortion of everything below the node, and that is part
+// of the error a user sees.
 // Prints one JSON object: {"animations": [{name, index, duration, max_object_mm, max_angle_deg,
 // worst_node, worst_time}], "max_object_mm", "max_angle_deg"}. Nodes are matched by scene
 // traversal order (worst_node is that order), animations by name (else index).
@@ -29,15 +32,15 @@ const args = process.argv.slice(2);
 const files = [];
 let rate = 1000;
 let shellMm = 30;
-let normalize = false;
+let normalizeOriginal = false;
 for (let i = 0; i < args.length; ++i) {
   if (args[i] === '--rate') rate = Number(args[++i]);
   else if (args[i] === '--shell-mm') shellMm = Number(args[++i]);
-  else if (args[i] === '--normalize') normalize = true;
+  else if (args[i] === '--normalize-original') normalizeOriginal = true;
   else files.push(args[i]);
 }
 if (files.length !== 2 || !(rate > 0) || !(shellMm > 0)) {
-  console.error('usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM]');
+  console.error('usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM] [--normalize-original]');
   process.exit(2);
 }
 
@@ -87,6 +90,17 @@ function setup(gltf, clip) {
   return mixer;
 }
 
+// The uniform grid plus every key time of both clips (where a player shows a decoded key as is),
+// sorted and without repeats. setTime is absolute for a LoopOnce action, so any order works.
+function sampleTimes(clipA, clipB, duration) {
+  const steps = Math.max(1, Math.ceil(duration * rate));
+  const times = [];
+  for (let i = 0; i <= steps; ++i) times.push(Math.min(duration, (i * duration) / steps));
+  for (const clip of [clipA, clipB]) for (const track of clip.tracks) for (const t of track.times) times.push(Math.min(duration, t));
+  times.sort((x, y) => x - y);
+  return times.filter((t, i) => i === 0 || t !== times[i - 1]);
+}
+
 const [a, b] = await Promise.all(files.map((f) => load(f).catch((e) => {
   console.error(`${f}: ${e.message || e}`);
   process.exit(2);
@@ -105,12 +119,10 @@ for (let ai = 0; ai < a.animations.length; ++ai) {
   if (!clipB) continue;
   const mixA = setup(a, clipA), mixB = setup(b, clipB);
   const duration = Math.max(clipA.duration, clipB.duration);
-  const steps = Math.max(1, Math.ceil(duration * rate));
   const entry = { name: clipA.name, index: ai, duration, max_object_mm: 0, max_angle_deg: 0, worst_node: -1, worst_time: 0 };
-  for (let i = 0; i <= steps; ++i) {
-    const t = Math.min(duration, (i * duration) / steps);
+  for (const t of sampleTimes(clipA, clipB, duration)) {
     mixA.setTime(t); mixB.setTime(t);
-    if (normalize) for (const m of [nodesA, nodesB]) for (const o of m.values()) o.quaternion.normalize();
+    if (normalizeOriginal) for (const o of nodesA.values()) o.quaternion.normalize();
     a.scene.updateMatrixWorld(true); b.scene.updateMatrixWorld(true);
     for (const [index, oa] of nodesA) {
       const ob = nodesB.get(index);
