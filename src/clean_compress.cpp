@@ -18,7 +18,9 @@
 #include "rotclean/budget.hpp"
 #include "rotclean/meshopt_quat.hpp"
 #include "rotclean/metric.hpp"
+#include "rotclean/playback.hpp"
 #include "rotclean/quantize.hpp"
+#include "rotclean/quat.hpp"
 #include "rotclean/reduce.hpp"
 #include "rotclean/sample.hpp"
 
@@ -33,6 +35,9 @@ constexpr int kTightenRounds = 4;
 constexpr int kLoosenRounds = 2;
 constexpr double kHuge = 1e30;
 constexpr double kMinDot = 1e-5;  // a decoded pair's |dot| a float player cannot misread
+// The metric the budget mark was measured with: 2 plays decoded keys as three.js does (length
+// errors count). Files marked under an older metric are compressed again, not kept.
+constexpr int kMetricVersion = 2;
 
 struct Candidate {
   RotationTrack write;   // what the writer stores (meshopt: the keys it filters)
@@ -49,21 +54,19 @@ bool compressible(const RotationTrack& t) {
 }
 
 double angle_rad(const glm::quat& a, const glm::quat& b) {
-  const glm::dquat x(a), y(b);
-  const double d =
-      std::min(1.0, std::abs(glm::dot(x, y)) / std::sqrt(glm::dot(x, x) * glm::dot(y, y)));
-  return 2.0 * std::acos(d);
+  return angle_deg(a, b) * (std::acos(-1.0) / 180.0);
 }
 
-// Largest angle between a STEP source and a STEP candidate (both hold each key until the next):
-// at every source key, the candidate's value there.
+// Largest error between a STEP source and a STEP candidate (both hold each key until the next):
+// at every source key, the candidate's value there, as an angle plus what a player that applies
+// the decoded key as it is adds (playback.hpp).
 double step_error(const RotationTrack& src, std::span<const float> times,
                   std::span<const glm::quat> values) {
   double worst = 0.0;
   std::size_t j = 0;
   for (std::size_t k = 0; k < src.times.size(); ++k) {
     while (j + 1 < times.size() && times[j + 1] <= src.times[k]) ++j;
-    worst = std::max(worst, angle_rad(src.values[k], values[j]));
+    worst = std::max(worst, angle_rad(src.values[k], values[j]) + length_distortion(values[j]));
   }
   return worst;
 }
@@ -88,7 +91,8 @@ std::optional<std::pair<int, std::vector<glm::quat>>> try_meshopt(const Rotation
     const double err =
         src.interpolation == Interpolation::Step
             ? step_error(src, times, decoded)
-            : max_angle_error(src.times, src.values, times, decoded, player, subdivisions);
+            : max_angle_error(src.times, src.values, times, decoded, player, subdivisions) +
+                  max_length_distortion(decoded);
     if (err <= tolerance) return std::make_pair(bits, std::move(decoded));
   }
   return std::nullopt;
@@ -253,14 +257,11 @@ struct Compressor {
     if (encoded_bytes(st.track.times.size(), st.encoding) >
         encoded_bytes(c.write.times.size(), c.encoding))
       return;
-    // Stored integers point the right way but are not unit length, and a player that does not
-    // renormalize scales by about 1 + 2 |length - 1|: that must fit the tolerance too (on a
-    // rig 100 units tall it often does not).
+    // Stored integers point the right way but are not unit length: what a player that does
+    // not renormalize adds must fit the tolerance too (on a rig 100 units tall it often does
+    // not).
     const double tol = c.tolerance_rad;
-    for (const glm::quat& q : st.track.values) {
-      const glm::dquat d(q);
-      if (2.0 * std::abs(std::sqrt(glm::dot(d, d)) - 1.0) > tol) return;
-    }
+    if (max_length_distortion(st.track.values) > tol) return;
     c = Candidate{};
     c.write = c.played = st.track;
     c.encoding = st.encoding;
@@ -391,14 +392,9 @@ struct Compressor {
       QuantizeOptions qo;
       qo.tolerance_rad = tol;
       qo.accept = [&](std::span<const glm::quat> decoded) {
-        double len = 0.0;  // a player that does not renormalize scales by 1 + 2 |len - 1|
-        for (const glm::quat& q : decoded) {
-          const glm::dquat d(q);
-          len = std::max(len, std::abs(std::sqrt(glm::dot(d, d)) - 1.0));
-        }
         return max_angle_error(src.times, src.values, kept, decoded, options.player,
                                ro.subdivisions) +
-                   2.0 * len <=
+                   max_length_distortion(decoded) <=
                tol;
       };
       QuantizedTrack q = choose_encoding(values[k], options.quantize, qo);
@@ -496,9 +492,9 @@ std::string budget_key(const CleanOptions& o) {
   char buf[256];
   std::snprintf(buf, sizeof buf,
                 "max_error_mm=%.9g;shell_mm=%.9g;player=%s;quantize=%s;reduce=%d;meshopt=%d;"
-                "shared_times=%d",
+                "shared_times=%d;metric=%d",
                 o.max_error_mm, o.shell_mm, to_string(o.player), to_string(o.quantize),
-                o.reduce ? 1 : 0, o.write.meshopt ? 1 : 0, o.shared_times ? 1 : 0);
+                o.reduce ? 1 : 0, o.write.meshopt ? 1 : 0, o.shared_times ? 1 : 0, kMetricVersion);
   std::string key = buf;
   for (const auto& [name, mm] : o.joint_error_mm) {
     std::snprintf(buf, sizeof buf, "%.9g", mm);
@@ -520,18 +516,28 @@ std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animat
                                           std::span<const RotationTrack* const> candidate,
                                           MeasureOptions options, Player player) {
   options.reference_blend = Blend::Slerp;  // the source as a glTF player plays it
-  options.candidate_blend = player == Player::Nlerp ? Blend::Nlerp : Blend::Slerp;
-  std::vector<NodeError> errors = rotclean::measure(skeleton, anim, reference, candidate, options);
-  if (player == Player::Both) {
-    options.candidate_blend = Blend::Nlerp;
-    const std::vector<NodeError> n =
-        rotclean::measure(skeleton, anim, reference, candidate, options);
-    for (std::size_t v = 0; v < errors.size() && v < n.size(); ++v)
-      if (n[v].max_object_mm > errors[v].max_object_mm ||
-          (n[v].max_object_mm == errors[v].max_object_mm &&
-           n[v].max_angle_deg > errors[v].max_angle_deg))
-        errors[v] = n[v];
+  // The players users have: three.js slerps the keys as decoded and never renormalizes, engines
+  // that slerp or nlerp renormalize. Each node keeps the worst of those the player names.
+  std::vector<NodeError> errors;
+  auto play = [&](Blend blend, bool as_decoded) {
+    options.candidate_blend = blend;
+    options.candidate_as_decoded = as_decoded;
+    std::vector<NodeError> e = rotclean::measure(skeleton, anim, reference, candidate, options);
+    if (errors.empty()) {
+      errors = std::move(e);
+      return;
+    }
+    for (std::size_t v = 0; v < errors.size() && v < e.size(); ++v)
+      if (e[v].max_object_mm > errors[v].max_object_mm ||
+          (e[v].max_object_mm == errors[v].max_object_mm &&
+           e[v].max_angle_deg > errors[v].max_angle_deg))
+        errors[v] = e[v];
+  };
+  if (player != Player::Nlerp) {
+    play(Blend::Slerp, true);
+    play(Blend::Slerp, false);
   }
+  if (player != Player::Slerp) play(Blend::Nlerp, false);
   return errors;
 }
 

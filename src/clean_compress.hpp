@@ -67,8 +67,9 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& do
 std::vector<double> node_bounds_mm(std::size_t nodes, double max_error_mm,
                                    const std::vector<std::pair<int, double>>& node_error_mm);
 
-// Measures `candidate` against `reference` for the player(s) asked (Both: the worse of slerp
-// and nlerp playback, per node).
+// Measures `candidate` against `reference` for the player(s) asked, per node the worst of them:
+// Slerp is three.js (keys as decoded, never renormalized) and slerp players that renormalize,
+// Nlerp players that nlerp and renormalize, Both all three.
 std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animation& anim,
                                           std::span<const RotationTrack* const> reference,
                                           std::span<const RotationTrack* const> candidate,

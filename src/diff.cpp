@@ -17,6 +17,7 @@
 
 #include "rotclean/error.hpp"
 #include "rotclean/metric.hpp"
+#include "rotclean/playback.hpp"
 #include "rotclean/quat.hpp"
 #include "rotclean/sample.hpp"
 #include "rotclean/skeleton.hpp"
@@ -65,12 +66,17 @@ std::vector<DiffMode> parse_diff_modes(std::string_view list) {
 namespace {
 
 // A candidate rotation: a track (its keys join the grid) played with `blend` when LINEAR, or a
-// squad curve through the same keys.
+// squad curve through the same keys. as_decoded: the keys are a file's as decoded, played as
+// three.js plays them (never renormalized, see playback.hpp).
 struct Candidate {
   RotationTrack track;
   Blend blend = Blend::Slerp;
   std::optional<SquadCurve> squad;
-  glm::quat at(float t) const { return squad ? sample(*squad, t) : sample(track, t, blend); }
+  bool as_decoded = false;
+  glm::quat at(float t) const {
+    if (squad) return sample(*squad, t);
+    return as_decoded ? glm::quat(sample_as_decoded(track, t, blend)) : sample(track, t, blend);
+  }
 };
 
 // The track as a player sees it: LINEAR / STEP keys normalized (sign classes kept, so the turn
@@ -169,9 +175,11 @@ std::string animation_label(const Animation& anim, int index) {
 }
 
 // The animation reduced to one instant: every track holds one key, its value at that time.
+// as_decoded: the reference's keys are a file's as decoded, played as three.js plays them.
 class Instant {
  public:
-  Instant(const Animation& anim) : source_(anim) {
+  explicit Instant(const Animation& anim, bool as_decoded = false)
+      : source_(anim), as_decoded_(as_decoded) {
     anim_.name = anim.name;
     anim_.channels = anim.channels;
     for (const RotationChannel& r : anim.rotations) {
@@ -200,7 +208,8 @@ class Instant {
     anim_.start = anim_.end = t;
     for (std::size_t i = 0; i < ref_.size(); ++i) {
       ref_[i].times[0] = cand_[i].times[0] = t;
-      ref_[i].values[0] = sample(*ref[i], t, Blend::Slerp);
+      ref_[i].values[0] =
+          as_decoded_ ? glm::quat(sample_as_decoded(*ref[i], t)) : sample(*ref[i], t, Blend::Slerp);
       cand_[i].values[0] = cand[i]->at(t);
       anim_.rotations[i].track.times[0] = t;
       anim_.rotations[i].track.values[0] = ref_[i].values[0];
@@ -238,6 +247,7 @@ class Instant {
   }
 
   const Animation& source_;
+  bool as_decoded_ = false;
   Animation anim_;
   std::vector<RotationTrack> ref_, cand_;
   std::vector<const RotationTrack*> ref_ptr_, cand_ptr_;
@@ -247,6 +257,7 @@ struct Comparison {
   const Animation* anim = nullptr;  // hierarchy motion (translations, scales) and time range
   std::vector<const RotationTrack*> ref;
   std::vector<const Candidate*> cand;
+  bool as_decoded = false;  // candidates are a file's decoded keys, applied as they are
 };
 
 // Evaluates one comparison on the dense grid. `channels` arrives with its identity fields set.
@@ -265,7 +276,9 @@ ModeDiff evaluate(const Document& doc, const Skeleton& skeleton, const Compariso
   MeasureOptions instant_options;
   instant_options.shell_mm = options.shell_mm;
   instant_options.subdivisions = 0;
-  Instant instant(*cmp.anim);
+  instant_options.candidate_as_decoded = cmp.as_decoded;
+  instant_options.reference_as_decoded = cmp.as_decoded;
+  Instant instant(*cmp.anim, cmp.as_decoded);
   std::vector<double> sum_angle(channels.size(), 0.0);
   for (ChannelDiff& ch : channels) {
     if (options.keep_series) {
@@ -640,7 +653,7 @@ DiffResult diff_documents(const Document& a, const Document& b, const DiffOption
     cands.reserve(aa.rotations.size());
     for (std::size_t i = 0; i < aa.rotations.size(); ++i) {
       const RotationChannel& rc = aa.rotations[i];
-      refs.push_back(as_played(rc.track));
+      refs.push_back(rc.track);  // A as decoded too: what a player shows of each file
       ChannelDiff ch = channel_identity(a, aa, i);
       const int nb = rc.node >= 0 ? a_to_b[std::size_t(rc.node)] : -1;
       auto it = nb >= 0 ? b_rot_by_node.find(nb) : b_rot_by_node.end();
@@ -651,7 +664,8 @@ DiffResult diff_documents(const Document& a, const Document& b, const DiffOption
         const RotationTrack& bt = ba.rotations[it->second].track;
         b_rot_used[it->second] = true;
         Candidate c;
-        c.track = as_played(bt);
+        c.track = bt;  // B as decoded: a player applies its keys as they are
+        c.as_decoded = true;
         cands.push_back(std::move(c));
         ch.interpolation_cand = bt.interpolation;
         ch.keys_cand = bt.times.size();
@@ -665,6 +679,7 @@ DiffResult diff_documents(const Document& a, const Document& b, const DiffOption
                                       : glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
         if (nb >= 0) rest = b.nodes[std::size_t(nb)].rotation;
         cands.push_back(constant_candidate(rest, aa.start));
+        cands.back().as_decoded = true;
         ch.interpolation_cand = Interpolation::Linear;
         ch.keys_cand = 0;
         r.structural.push_back(alabel + ": rotation of node " + ch.node_name +
@@ -718,7 +733,8 @@ DiffResult diff_documents(const Document& a, const Document& b, const DiffOption
     ad.name = aa.name;
     ad.start = range.start;
     ad.end = range.end;
-    ad.modes.push_back(evaluate(a, skeleton, Comparison{&range, rp, cp}, "b", channels, options));
+    ad.modes.push_back(
+        evaluate(a, skeleton, Comparison{&range, rp, cp, true}, "b", channels, options));
     const ModeDiff& md = ad.modes[0];
     if (options.keep_path && md.worst_node >= 0) {
       // Kept for the animation with the worst node; replaced when a worse one comes.

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rotclean/playback.hpp"
 #include "rotclean/quat.hpp"
 #include "rotclean/sample.hpp"
 
@@ -38,6 +39,13 @@ double vertex_error(const glm::dmat4& a, const glm::dmat4& b, double shell) {
     worst = std::max({worst, glm::length(dk + d3), glm::length(dk - d3)});
   }
   return worst;
+}
+
+void normalize_all(std::vector<glm::dquat>& rotations) {
+  for (glm::dquat& q : rotations) {
+    const double len2 = glm::dot(q, q);
+    if (len2 > 0.0 && len2 != 1.0) q = q * (1.0 / std::sqrt(len2));
+  }
 }
 
 void add_times(const std::vector<float>& times, float lo, float hi, std::vector<float>& out) {
@@ -107,8 +115,19 @@ std::vector<NodeError> measure(const Skeleton& skeleton, const Animation& anim,
 
   Pose ref = rest_pose(skeleton), cand = ref;
   std::vector<glm::dmat4> world_ref(n), world_cand(n);
+  const bool as_decoded = options.candidate_as_decoded;
   for (float t : grid) {
     pose_at(skeleton, anim, reference, t, options.reference_blend, ref);
+    if (options.reference_as_decoded) {
+      for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
+        const int node = anim.rotations[i].node;
+        if (node >= 0 && std::size_t(node) < n)
+          ref.rotation[node] =
+              sample_as_decoded(reference_track(anim, reference, i), t, options.reference_blend);
+      }
+    } else {
+      normalize_all(ref.rotation);  // the source as the spec means it (rest rotations included)
+    }
     cand.rotation = ref.rotation;  // same sizes: copies without allocating
     cand.translation = ref.translation;
     cand.scale = ref.scale;
@@ -120,10 +139,14 @@ std::vector<NodeError> measure(const Skeleton& skeleton, const Animation& anim,
         if (same_blend) continue;  // the reference's value, already in place
         c = &reference_track(anim, reference, i);
       }
-      cand.rotation[node] = glm::dquat(sample(*c, t, options.candidate_blend));
+      if (as_decoded) {
+        cand.rotation[node] = sample_as_decoded(*c, t, options.candidate_blend);
+      } else {
+        cand.rotation[node] = glm::normalize(glm::dquat(sample(*c, t, options.candidate_blend)));
+      }
     }
-    world_matrices(skeleton, ref, world_ref);
-    world_matrices(skeleton, cand, world_cand);
+    world_matrices(skeleton, ref, world_ref, false);
+    world_matrices(skeleton, cand, world_cand, false);
     for (std::size_t j = 0; j < n; ++j) {
       NodeError& e = errors[j];
       const double mm = 1000.0 * vertex_error(world_ref[j], world_cand[j], shell);
@@ -132,7 +155,6 @@ std::vector<NodeError> measure(const Skeleton& skeleton, const Animation& anim,
         e.worst_time = t;
       }
       if (differs[j]) {
-        // Pose rotations are float samples widened to double: narrowing them back is exact.
         const double deg = angle_deg(glm::quat(ref.rotation[j]), glm::quat(cand.rotation[j]));
         angle_sum[j] += deg;
         if (deg > e.max_angle_deg) {

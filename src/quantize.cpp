@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "reduce_math.hpp"
+#include "rotclean/playback.hpp"
 
 namespace rotclean {
 
@@ -96,6 +97,10 @@ std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, E
     }
     // The source pair's direction: a player negates the second key only when dot < 0.
     const double sign = k == 0 || glm::dot(prev_src, src) >= 0.0 ? 1.0 : -1.0;
+    // A player that applies the key without normalizing moves points by ||q|^2 - 1| |R - I|
+    // besides the angle error (playback.hpp); |R - I| is the source key's 2 sin(theta / 2).
+    const double lever =
+        2.0 * std::min(1.0, std::sqrt(src.x * src.x + src.y * src.y + src.z * src.z));
     double best_angle = std::numeric_limits<double>::infinity();
     double best_score = std::numeric_limits<double>::infinity();
     std::array<int, 4> best{};
@@ -114,10 +119,8 @@ std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, E
             if (k > 0 && sign * glm::dot(prev_dec, dec) < options.min_dot) continue;
             const double angle = angle_between(src, dec * (1.0 / len));
             if (angle > bound) continue;  // keep quantization_error_bound's promise
-            // Players that build a matrix from the key without normalizing it scale the mesh
-            // by about 1 + 2 (len - 1): weigh that like an angle (both move a point at unit
-            // distance by that much).
-            const double score = angle + 2.0 * len_err;
+            // Both move a point at unit distance: weigh the distortion like an angle.
+            const double score = angle + std::abs(len * len - 1.0) * lever;
             if (score < best_score) {
               best_score = score;
               best_angle = angle;
@@ -156,17 +159,6 @@ QuantizedTrack choose_encoding(std::span<const glm::quat> values, QuantizeMode m
   out.accepted = !options.accept || options.accept(out.decoded);
   return out;
 }
-
-namespace {
-double max_length_error(std::span<const glm::quat> keys) {
-  double worst = 0.0;
-  for (const glm::quat& q : keys) {
-    const glm::dquat d(q);
-    worst = std::max(worst, std::abs(std::sqrt(glm::dot(d, d)) - 1.0));
-  }
-  return worst;
-}
-}  // namespace
 
 std::size_t encoded_bytes(std::size_t keys, Encoding encoding) {
   const std::size_t value = encoding == Encoding::Int8 ? 4 : encoding == Encoding::Int16 ? 8 : 16;
@@ -219,11 +211,10 @@ CompressedTrack compress_track(std::span<const float> times, std::span<const glm
     } else {
       QuantizeOptions qo;
       qo.tolerance_rad = budget;
-      // A player that does not renormalize scales by about 1 + 2 |length - 1|, which moves a
-      // vertex as far as an angle error of that size: both count in the budget.
+      // What a player that does not renormalize adds (playback.hpp) counts in the budget.
       qo.accept = [&](std::span<const glm::quat> decoded) {
         return max_angle_error(times, values, r.times, decoded, player, sub) +
-                   2.0 * max_length_error(decoded) <=
+                   max_length_distortion(decoded) <=
                budget;
       };
       auto q = quantize_keys(r.values, enc, qo);

@@ -80,7 +80,8 @@ void pose_at(const Skeleton& skeleton, const Animation& anim,
   }
 }
 
-void world_matrices(const Skeleton& skeleton, const Pose& pose, std::vector<glm::dmat4>& world) {
+void world_matrices(const Skeleton& skeleton, const Pose& pose, std::vector<glm::dmat4>& world,
+                    bool normalize_rotations) {
   world.resize(skeleton.parent.size());
   for (int j : skeleton.order) {
     glm::dmat4 local;
@@ -88,7 +89,10 @@ void world_matrices(const Skeleton& skeleton, const Pose& pose, std::vector<glm:
       local = skeleton.matrix[j];
     } else {
       // T * R * S without building three matrices: rotation columns scaled, translation last.
-      const glm::dquat q = glm::normalize(pose.rotation[j]);
+      // mat3_cast applies the unit-quaternion formula as it stands (1 - 2(y^2 + z^2), ...), which
+      // for a raw q is I + |q|^2 (R - I): three.js's compose does the same.
+      const glm::dquat q =
+          normalize_rotations ? glm::normalize(pose.rotation[j]) : pose.rotation[j];
       const glm::dmat3 r = glm::mat3_cast(q);
       const glm::dvec3& s = pose.scale[j];
       local = glm::dmat4(glm::dvec4(r[0] * s.x, 0.0), glm::dvec4(r[1] * s.y, 0.0),

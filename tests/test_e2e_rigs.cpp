@@ -183,10 +183,14 @@ TEST_P(Rig, DefaultCompressionHoldsTheBudgetAsWritten) {
       cand.push_back(&c.rotations[k].track);
       EXPECT_EQ(s.rotations[k].node, c.rotations[k].node);
     }
-    MeasureOptions mo;
-    mo.grid_hz = 1000.0;
-    for (const NodeError& e : measure(skeleton, s, ref, cand, mo))
-      worst = std::max(worst, e.max_object_mm);
+    // The default player: three.js (keys as decoded) and slerp engines that renormalize.
+    for (bool as_decoded : {true, false}) {
+      MeasureOptions mo;
+      mo.grid_hz = 1000.0;
+      mo.candidate_as_decoded = as_decoded;
+      for (const NodeError& e : measure(skeleton, s, ref, cand, mo))
+        worst = std::max(worst, e.max_object_mm);
+    }
   }
   EXPECT_LE(worst, 0.1) << "measured from the written file";
   EXPECT_NEAR(worst, t["max_object_mm"].get<double>(), 1e-3 + 0.02 * worst)

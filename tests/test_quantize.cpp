@@ -99,13 +99,18 @@ TEST(Quantize, DecodedKeysAreWithinTheirStatedErrorAndUnitLength) {
         const double src = glm::dot(to_dq(keys[k - 1]), to_dq(keys[k]));
         EXPECT_GT(glm::dot(spec_decode(*q, k - 1), dec) * (src >= 0 ? 1 : -1), 0.0);
       }
-      // Never worse than plain rounding, by angle + 2 |length - 1| (the search's score).
+      // Never worse than plain rounding by the search's score: the angle plus what a player
+      // that applies the key as decoded adds, ||q|^2 - 1| |R - I| with |R - I| = 2 sin(theta/2)
+      // of the source key (three.js builds I + |q|^2 (R - I)).
+      const glm::dquat unit_src = glm::normalize(to_dq(keys[k]));
+      const double lever = 2.0 * std::sqrt(unit_src.x * unit_src.x + unit_src.y * unit_src.y +
+                                           unit_src.z * unit_src.z);
       const float s = enc == Encoding::Int16 ? 32767.0f : 127.0f;
       glm::dquat plain;
       plain.x = std::round(keys[k].x * s) / s, plain.y = std::round(keys[k].y * s) / s;
       plain.z = std::round(keys[k].z * s) / s, plain.w = std::round(keys[k].w * s) / s;
       const double plain_angle = eigen_angle(to_dq(keys[k]), plain);
-      auto len_err = [](const glm::dquat& d) { return std::abs(std::sqrt(glm::dot(d, d)) - 1); };
+      auto len_err = [&](const glm::dquat& d) { return std::abs(glm::dot(d, d) - 1) * lever; };
       worst_plain = std::max(worst_plain, plain_angle);
       const bool plain_valid =
           std::abs(std::sqrt(glm::dot(plain, plain)) - 1.0) <= options.length_tolerance &&
@@ -113,7 +118,7 @@ TEST(Quantize, DecodedKeysAreWithinTheirStatedErrorAndUnitLength) {
                              (glm::dot(to_dq(keys[k - 1]), to_dq(keys[k])) >= 0 ? 1 : -1) >=
                          options.min_dot);
       if (plain_valid) {
-        EXPECT_LE(angle + 2 * len_err(dec), plain_angle + 2 * len_err(plain) + 1e-12) << k;
+        EXPECT_LE(angle + len_err(dec), plain_angle + len_err(plain) + 1e-12) << k;
       }
     }
     EXPECT_NEAR(q->max_angle_rad, worst, 1e-9);

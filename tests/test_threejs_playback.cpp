@@ -71,7 +71,9 @@ TEST_P(ThreePlayback, SourceRateIsInvisibleToThreeJs) {
   EXPECT_LE(three["max_angle_deg"].get<double>(), 0.01) << three.dump();
   auto rep = read_json(report);
   ASSERT_FALSE(rep.is_discarded());
-  EXPECT_LE(rep["totals"]["max_object_mm"].get<double>(), 0.01);
+  // rotclean's metric plays the written float keys as decoded, so their own rounding (|q|^2 off
+  // 1 by up to ~2.4e-7) counts: ~0.01 mm at RecursiveSkeletons' longest levers.
+  EXPECT_LE(rep["totals"]["max_object_mm"].get<double>(), 0.02);
 }
 
 // Resampled at 30 Hz the output really differs; the report's max object-space error must be the
@@ -110,7 +112,8 @@ TEST_P(ThreePlayback, DefaultCompressionHoldsTheBudgetInThreeJs) {
   const double seen = three["max_object_mm"].get<double>();
   EXPECT_LE(claimed, 0.1);
   EXPECT_LE(seen, 0.105) << three.dump();
-  EXPECT_NEAR(claimed, seen, std::max(0.01, 0.05 * seen)) << three.dump();
+  // Issue 11: the judge and the report agree within 5 % (or float noise, 0.003 mm).
+  EXPECT_NEAR(claimed, seen, std::max(0.003, 0.05 * seen)) << three.dump();
 }
 
 INSTANTIATE_TEST_SUITE_P(Rigs, ThreePlayback, ::testing::ValuesIn(kRigs), [](const auto& info) {

@@ -10,7 +10,8 @@
 //   - with a rate, every track is resampled on the uniform grid of clean --rate (LINEAR source
 //     keys blended with the mode, other tracks with their own interpolation, as the resampler
 //     does) and the result is played as glTF plays it: STEP for `step`, LINEAR for the others.
-// Two files (diff_documents): B's rotation tracks, played as glTF plays them, against A's, under
+// Two files (diff_documents): B's rotation tracks against A's, each file played as three.js plays
+// it (keys as decoded, never renormalized: a key's length error counts, see playback.hpp), under
 // A's hierarchy, translations and scales. Animations match by name (else index), channels by
 // node name (else index); every structural difference becomes one line of `structural`.
 //

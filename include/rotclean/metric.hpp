@@ -14,18 +14,25 @@
 namespace rotclean {
 
 struct MeasureOptions {
-  double shell_mm = 30.0;    // virtual vertex distance from the joint, model space (30 mm)
-  int subdivisions = 4;      // extra points between consecutive grid times
-  double grid_hz = 0.0;      // also sample on a uniform grid at this rate (0 = off)
+  double shell_mm = 30.0;  // virtual vertex distance from the joint, model space (30 mm)
+  int subdivisions = 4;    // extra points between consecutive grid times
+  double grid_hz = 0.0;    // also sample on a uniform grid at this rate (0 = off)
   Blend reference_blend = Blend::Slerp;  // how LINEAR reference keys are played
   Blend candidate_blend = Blend::Slerp;  // how LINEAR candidate keys are played
+  // Play the candidate's keys as decoded, never renormalized, as three.js does (playback.hpp):
+  // a key's length error then moves the node's subtree and counts in the error. Otherwise the
+  // candidate is normalized like the reference (players that renormalize). The reference is
+  // played normalized (the source as the spec means it) unless reference_as_decoded, which plays
+  // it as decoded too (diff of two files: what a player shows of each), rest rotations included.
+  bool candidate_as_decoded = false;
+  bool reference_as_decoded = false;
 };
 
 struct NodeError {
-  double max_angle_deg = 0.0;   // local rotation angle (nodes with a rotation channel)
+  double max_angle_deg = 0.0;  // local rotation angle (nodes with a rotation channel)
   double mean_angle_deg = 0.0;
-  double max_object_mm = 0.0;   // virtual vertex displacement in model space
-  float worst_time = 0.0f;      // time of max_object_mm (or of max_angle_deg if no object error)
+  double max_object_mm = 0.0;  // virtual vertex displacement in model space
+  float worst_time = 0.0f;     // time of max_object_mm (or of max_angle_deg if no object error)
 };
 
 // Compares two versions of `anim`'s rotation tracks (one entry per anim.rotations, in order; a

@@ -5,9 +5,10 @@
 // f = max(c / 32767, -1), signed byte f = max(c / 127, -1); the plain encoder is round(f * s).
 // The track quantizer does better than plain rounding: per key it searches the neighbouring
 // codes (floor / ceil of each component, one step further for bytes) and keeps the one that
-// minimizes angle + 2 |length - 1|: the angle of the decoded key, normalized as a player would,
-// to the source key, plus what a player that does not normalize adds (a rotation matrix built
-// from a key of length 1 + e scales by about 1 + 2e). Subject to
+// minimizes the angle of the decoded key, normalized as a player would, to the source key, plus
+// what a player that does not normalize (three.js) adds: the matrix of a key q is
+// I + |q|^2 (R - I), which moves points ||q|^2 - 1| 2 sin(theta / 2) per unit distance for a key
+// turning by theta (playback.hpp: length_distortion). Subject to
 //  - unit length within the Khronos validator's tolerance: glTF-Validator reports
 //    ACCESSOR_ANIMATION_SAMPLER_OUTPUT_NON_NORMALIZED_QUATERNION (an error) when
 //    |sqrt(sum of decoded components^2) - 1| > 0.00769 (errors.dart: "slightly greater than

@@ -40,7 +40,11 @@ Pose rest_pose(const Skeleton& skeleton);
 void pose_at(const Skeleton& skeleton, const Animation& anim,
              std::span<const RotationTrack* const> rotations, float t, Blend blend, Pose& pose);
 
-// Model-space matrices of every node for `pose`.
-void world_matrices(const Skeleton& skeleton, const Pose& pose, std::vector<glm::dmat4>& world);
+// Model-space matrices of every node for `pose`. With normalize_rotations (the spec's unit
+// rotations), each rotation is normalized first; without, a rotation q becomes the matrix
+// I + |q|^2 (R - I), exactly as a player that applies decoded keys as they are (three.js's
+// compose) builds it (see playback.hpp).
+void world_matrices(const Skeleton& skeleton, const Pose& pose, std::vector<glm::dmat4>& world,
+                    bool normalize_rotations = true);
 
 }  // namespace rotclean

@@ -6,8 +6,9 @@
 //
 // usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM] [--normalize-original]
 // Times: a uniform grid at --rate (1 kHz default) plus every key time of both clips.
-// --normalize-original: normalize the ORIGINAL's quaternions after the mixer sets them (the
-// source as the spec means it: unit rotations). The MODIFIED file is always played exactly as
+// --normalize-original: play the ORIGINAL as the spec means it: its rotation keys normalized
+// before they are blended (three.js would slerp them as decoded) and every node's quaternion
+// normalized after the mixer sets it (rest rotations too). The MODIFIED file is always played exactly as
 // three.js plays it, keys as decoded and never renormalized: a key of length 1 + e makes three's
 // compose() build I + |q|^2 (R - I), a distortion of everything below the node, and that is part
 // of the error a user sees.
@@ -81,6 +82,19 @@ function nodeMap(gltf) {
   return byIndex;
 }
 
+function normalizeKeys(clip) {
+  for (const track of clip.tracks) {
+    if (track.ValueTypeName !== 'quaternion') continue;
+    const v = track.values;
+    const stride = track.getValueSize();  // 4, or 12 for CUBICSPLINE (tangents, value, tangents)
+    for (let i = 0; i < v.length; i += 4) {
+      if (stride !== 4 && Math.floor(i / 4) % 3 !== 1) continue;  // only the values
+      const len = Math.hypot(v[i], v[i + 1], v[i + 2], v[i + 3]);
+      if (len > 0) for (let k = 0; k < 4; ++k) v[i + k] /= len;
+    }
+  }
+}
+
 function setup(gltf, clip) {
   const mixer = new THREE.AnimationMixer(gltf.scene);
   const action = mixer.clipAction(clip);
@@ -117,6 +131,7 @@ for (let ai = 0; ai < a.animations.length; ++ai) {
   const clipA = a.animations[ai];
   const clipB = b.animations.find((c) => clipA.name && c.name === clipA.name) || b.animations[ai];
   if (!clipB) continue;
+  if (normalizeOriginal) normalizeKeys(clipA);
   const mixA = setup(a, clipA), mixB = setup(b, clipB);
   const duration = Math.max(clipA.duration, clipB.duration);
   const entry = { name: clipA.name, index: ai, duration, max_object_mm: 0, max_angle_deg: 0, worst_node: -1, worst_time: 0 };
