@@ -259,12 +259,14 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
 
     // What a player reads from the written tracks (differs from rc.track only for meshopt).
     std::vector<RotationTrack> played;
+    std::vector<NodeError> errors;  // the final check's, when compression measured it
     if (compress && !anim.rotations.empty()) {
       std::vector<RotationTrack> cleaned;
       for (const RotationChannel& rc : anim.rotations) cleaned.push_back(rc.track);
       detail::AnimationOutcome outcome = detail::compress_animation(
           skeleton, doc, anim, cleaned, reference, stored, node_errors, options);
       ar.budget_scale = outcome.budget_scale;
+      errors = std::move(outcome.errors);
       ar.budget_evaluations = outcome.evaluations;
       for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
         ChannelReport& cr = ar.channels[ri];
@@ -301,9 +303,9 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
         out_ptrs.push_back(played.empty() ? &anim.rotations[ri].track : &played[ri]);
       }
       MeasureOptions mo = measure_options;
-      if (compress) mo.grid_hz = detail::final_grid_hz(anim);  // 1 kHz too (see there)
-      const std::vector<NodeError> errors =
-          detail::measure_for_player(skeleton, anim, ref_ptrs, out_ptrs, mo, options.player);
+      mo.jobs = options.jobs;
+      if (errors.empty())
+        errors = detail::measure_for_player(skeleton, anim, ref_ptrs, out_ptrs, mo, options.player);
       const std::vector<double> bound =
           detail::node_bounds_mm(errors.size(), options.max_error_mm, node_errors);
       for (std::size_t v = 0; compress && v < errors.size(); ++v)

@@ -15,6 +15,7 @@
 #include <map>
 #include <optional>
 
+#include "parallel.hpp"
 #include "rotclean/budget.hpp"
 #include "rotclean/meshopt_quat.hpp"
 #include "rotclean/metric.hpp"
@@ -268,42 +269,51 @@ struct Compressor {
     c.tolerance_rad = tol;
   }
 
+  // One track compressed within `tol` (its node's tolerance), as the pipeline stores it.
+  Candidate compress_one(std::size_t i, double tol) const {
+    const RotationTrack& src = cleaned[i];
+    const auto node = static_cast<std::size_t>(anim.rotations[i].node);
+    Candidate c =
+        src.interpolation == Interpolation::Step
+            ? compress_step(src, tol, options)
+            : compress_linear(src, tol,
+                              src.times.front() <= anim.start || src.times.back() >= anim.end,
+                              options);
+    c.tolerance_rad = tol;
+    prefer_stored(i, c);
+    if (options.drop_rest && c.constant && at_rest(src, skeleton.rest_rotation[node], tol)) {
+      c.dropped = true;
+      const glm::quat rest(skeleton.rest_rotation[node]);
+      set_keys(c, Interpolation::Linear, {src.times.front()}, {rest}, {rest});
+      c.encoding = Encoding::Float;
+      c.meshopt_bits = 0;
+    }
+    return c;
+  }
+
   std::vector<Candidate> run(std::span<const NodeTolerance> tols) const {
     std::vector<Candidate> out(cleaned.size());
     std::vector<std::size_t> shared;  // LINEAR tracks that share one time input
+    std::vector<std::size_t> own;     // tracks compressed on their own
     for (std::size_t i = 0; i < cleaned.size(); ++i) {
       const RotationTrack& src = cleaned[i];
       const int node = anim.rotations[i].node;
       if (!compressible(src) || node < 0 || static_cast<std::size_t>(node) >= tols.size()) {
         out[i].write = out[i].played = src;
-        continue;
-      }
-      if (i < stored.size() && stored[i].keep) {
+      } else if (i < stored.size() && stored[i].keep) {
         out[i].write = out[i].played = stored[i].track;
         out[i].encoding = stored[i].encoding;
-        continue;
-      }
-      const double tol = tols[static_cast<std::size_t>(node)].angle_rad;
-      if (options.shared_times && src.interpolation == Interpolation::Linear) {
+      } else if (options.shared_times && src.interpolation == Interpolation::Linear) {
         shared.push_back(i);
-        continue;
-      }
-      out[i] = src.interpolation == Interpolation::Step
-                   ? compress_step(src, tol, options)
-                   : compress_linear(
-                         src, tol, src.times.front() <= anim.start || src.times.back() >= anim.end,
-                         options);
-      out[i].tolerance_rad = tol;
-      prefer_stored(i, out[i]);
-      if (options.drop_rest && out[i].constant &&
-          at_rest(src, skeleton.rest_rotation[static_cast<std::size_t>(node)], tol)) {
-        out[i].dropped = true;
-        const glm::quat rest(skeleton.rest_rotation[static_cast<std::size_t>(node)]);
-        set_keys(out[i], Interpolation::Linear, {src.times.front()}, {rest}, {rest});
-        out[i].encoding = Encoding::Float;
-        out[i].meshopt_bits = 0;
+      } else {
+        own.push_back(i);
       }
     }
+    // Tracks are independent: each job takes the next, writing only that track's entry.
+    detail::parallel_items(own.size(), options.jobs, [&](std::size_t k) {
+      const std::size_t i = own[k];
+      out[i] = compress_one(i, tols[static_cast<std::size_t>(anim.rotations[i].node)].angle_rad);
+    });
     if (!shared.empty()) {
       run_shared(shared, tols, out);
     } else if (options.reduce) {
@@ -412,6 +422,8 @@ struct Compressor {
     }
   }
 
+  // The full pose of `cands` against the source. The final check (grid_hz > 0) also measures
+  // local angles: its errors are the report's.
   std::vector<NodeError> measure(const std::vector<Candidate>& cands, double grid_hz) const {
     std::vector<const RotationTrack*> ref, cand;
     for (std::size_t i = 0; i < cands.size(); ++i) {
@@ -422,6 +434,8 @@ struct Compressor {
     mo.shell_mm = options.shell_mm;
     mo.subdivisions = std::max(4, options.measure_subdivisions);
     mo.grid_hz = grid_hz;
+    mo.angles = grid_hz > 0.0;
+    mo.jobs = options.jobs;
     return measure_for_player(skeleton, anim, ref, cand, mo, options.player);
   }
 };
@@ -518,27 +532,11 @@ std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animat
   options.reference_blend = Blend::Slerp;  // the source as a glTF player plays it
   // The players users have: three.js slerps the keys as decoded and never renormalizes, engines
   // that slerp or nlerp renormalize. Each node keeps the worst of those the player names.
-  std::vector<NodeError> errors;
-  auto play = [&](Blend blend, bool as_decoded) {
-    options.candidate_blend = blend;
-    options.candidate_as_decoded = as_decoded;
-    std::vector<NodeError> e = rotclean::measure(skeleton, anim, reference, candidate, options);
-    if (errors.empty()) {
-      errors = std::move(e);
-      return;
-    }
-    for (std::size_t v = 0; v < errors.size() && v < e.size(); ++v)
-      if (e[v].max_object_mm > errors[v].max_object_mm ||
-          (e[v].max_object_mm == errors[v].max_object_mm &&
-           e[v].max_angle_deg > errors[v].max_angle_deg))
-        errors[v] = e[v];
-  };
-  if (player != Player::Nlerp) {
-    play(Blend::Slerp, true);
-    play(Blend::Slerp, false);
-  }
-  if (player != Player::Slerp) play(Blend::Nlerp, false);
-  return errors;
+  std::vector<CandidatePlay> plays;
+  if (player != Player::Nlerp) plays.push_back({Blend::Slerp, true});
+  if (player != Player::Nlerp) plays.push_back({Blend::Slerp, false});
+  if (player != Player::Slerp) plays.push_back({Blend::Nlerp, false});
+  return measure_worst(skeleton, anim, reference, candidate, options, plays);
 }
 
 AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& doc, Animation& anim,
@@ -590,15 +588,16 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& do
     loosen(skeleton, bo, bound, comp, refined.measured_mm, tols, cands, evaluations);
 
   // The final check: the full pose on the dense grid and at 1 kHz.
+  AnimationOutcome outcome;
   for (int round = 0;; ++round) {
-    std::vector<double> mm = object_mm(comp.measure(cands, final_grid_hz(anim)));
+    outcome.errors = comp.measure(cands, final_grid_hz(anim));
+    std::vector<double> mm = object_mm(outcome.errors);
     ++evaluations;
     if (within(mm, bound, 1.0) || round == kTightenRounds) break;
     tighten(skeleton, mm, bo, tols, 0.8);
     cands = comp.run(tols);
   }
 
-  AnimationOutcome outcome;
   outcome.budget_scale = refined.scale;
   outcome.evaluations = evaluations;
   for (std::size_t i = 0; i < anim.rotations.size(); ++i) {

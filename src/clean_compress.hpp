@@ -30,6 +30,7 @@ struct AnimationOutcome {
   std::vector<TrackOutcome> tracks;  // one per anim.rotations
   double budget_scale = 1.0;
   int evaluations = 0;
+  std::vector<NodeError> errors;  // the final check of the written tracks (the report's)
 };
 
 // A track's keys exactly as the source stores them (decoded normalized integers, signs made

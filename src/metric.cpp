@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "parallel.hpp"
 #include "rotclean/playback.hpp"
 #include "rotclean/quat.hpp"
 #include "rotclean/sample.hpp"
@@ -91,84 +92,154 @@ std::vector<float> dense_grid(const Animation& anim,
   return grid;
 }
 
-std::vector<NodeError> measure(const Skeleton& skeleton, const Animation& anim,
-                               std::span<const RotationTrack* const> reference,
-                               std::span<const RotationTrack* const> candidate,
-                               const MeasureOptions& options) {
-  const std::size_t n = skeleton.parent.size();
-  std::vector<NodeError> errors(n);
-  const std::vector<float> grid = dense_grid(anim, reference, candidate, options);
-  const double shell = options.shell_mm / 1000.0;  // scene units are metres
+namespace {
 
-  const bool same_blend = options.reference_blend == options.candidate_blend;
-  // has_rotation: the node has a rotation channel (its local angle is reported); differs: the
-  // candidate may play it differently (otherwise its angle is 0 and need not be computed).
-  std::vector<bool> has_rotation(n, false), differs(n, false);
-  for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
-    const int node = anim.rotations[i].node;
-    if (node < 0 || std::size_t(node) >= n) continue;
-    has_rotation[node] = true;
-    if (candidate_track(candidate, i) || !same_blend) differs[node] = true;
-  }
-  std::vector<double> angle_sum(n, 0.0);
-  std::vector<double> worst_angle_time(n, 0.0);
+// What one block of the grid found: per node the errors and the sums for the mean angle.
+struct BlockResult {
+  std::vector<NodeError> errors;
+  std::vector<double> angle_sum;
+  std::vector<float> worst_angle_time;
+};
 
-  Pose ref = rest_pose(skeleton), cand = ref;
-  std::vector<glm::dmat4> world_ref(n), world_cand(n);
-  const bool as_decoded = options.candidate_as_decoded;
-  for (float t : grid) {
+// Measures one block of grid times; storage is sized once and the loop does not allocate.
+struct Measurer {
+  const Skeleton& skeleton;
+  const Animation& anim;
+  std::span<const RotationTrack* const> reference;
+  std::span<const RotationTrack* const> candidate;
+  const MeasureOptions& options;
+  std::span<const CandidatePlay> plays;
+  std::vector<bool> differs;  // the candidate may play the node's rotation differently
+
+  void pose_reference(float t, Pose& ref) const {
+    const std::size_t n = skeleton.parent.size();
     pose_at(skeleton, anim, reference, t, options.reference_blend, ref);
-    if (options.reference_as_decoded) {
-      for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
-        const int node = anim.rotations[i].node;
-        if (node >= 0 && std::size_t(node) < n)
-          ref.rotation[node] =
-              sample_as_decoded(reference_track(anim, reference, i), t, options.reference_blend);
-      }
-    } else {
+    if (!options.reference_as_decoded) {
       normalize_all(ref.rotation);  // the source as the spec means it (rest rotations included)
+      return;
     }
+    for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
+      const int node = anim.rotations[i].node;
+      if (node >= 0 && std::size_t(node) < n)
+        ref.rotation[node] =
+            sample_as_decoded(reference_track(anim, reference, i), t, options.reference_blend);
+    }
+  }
+
+  void pose_candidate(float t, const CandidatePlay& play, const Pose& ref, Pose& cand) const {
+    const std::size_t n = skeleton.parent.size();
     cand.rotation = ref.rotation;  // same sizes: copies without allocating
-    cand.translation = ref.translation;
-    cand.scale = ref.scale;
     for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
       const int node = anim.rotations[i].node;
       if (node < 0 || std::size_t(node) >= n) continue;
       const RotationTrack* c = candidate_track(candidate, i);
       if (!c) {
-        if (same_blend) continue;  // the reference's value, already in place
+        if (play.blend == options.reference_blend) continue;  // the reference, in place
         c = &reference_track(anim, reference, i);
       }
-      if (as_decoded) {
-        cand.rotation[node] = sample_as_decoded(*c, t, options.candidate_blend);
-      } else {
-        cand.rotation[node] = glm::normalize(glm::dquat(sample(*c, t, options.candidate_blend)));
-      }
+      cand.rotation[node] = play.as_decoded ? sample_as_decoded(*c, t, play.blend)
+                                            : glm::normalize(glm::dquat(sample(*c, t, play.blend)));
     }
-    world_matrices(skeleton, ref, world_ref, false);
-    world_matrices(skeleton, cand, world_cand, false);
-    for (std::size_t j = 0; j < n; ++j) {
-      NodeError& e = errors[j];
-      const double mm = 1000.0 * vertex_error(world_ref[j], world_cand[j], shell);
-      if (mm > e.max_object_mm) {
-        e.max_object_mm = mm;
-        e.worst_time = t;
+  }
+
+  BlockResult run(std::span<const float> times) const {
+    const std::size_t n = skeleton.parent.size();
+    const double shell = options.shell_mm / 1000.0;  // scene units are metres
+    BlockResult out{std::vector<NodeError>(n), std::vector<double>(n, 0.0),
+                    std::vector<float>(n, 0.0f)};
+    Pose ref = rest_pose(skeleton), cand = ref;
+    std::vector<glm::dmat4> world_ref(n), world_cand(n);
+    std::vector<double> worst_deg(n);
+    for (float t : times) {
+      pose_reference(t, ref);
+      world_matrices(skeleton, ref, world_ref, false);
+      cand.translation = ref.translation;
+      cand.scale = ref.scale;
+      std::fill(worst_deg.begin(), worst_deg.end(), 0.0);
+      for (const CandidatePlay& play : plays) {
+        pose_candidate(t, play, ref, cand);
+        world_matrices(skeleton, cand, world_cand, false);
+        for (std::size_t j = 0; j < n; ++j) {
+          NodeError& e = out.errors[j];
+          const double mm = 1000.0 * vertex_error(world_ref[j], world_cand[j], shell);
+          if (mm > e.max_object_mm) {
+            e.max_object_mm = mm;
+            e.worst_time = t;
+          }
+          if (options.angles && differs[j])
+            worst_deg[j] = std::max(
+                worst_deg[j], angle_deg(glm::quat(ref.rotation[j]), glm::quat(cand.rotation[j])));
+        }
       }
-      if (differs[j]) {
-        const double deg = angle_deg(glm::quat(ref.rotation[j]), glm::quat(cand.rotation[j]));
-        angle_sum[j] += deg;
-        if (deg > e.max_angle_deg) {
-          e.max_angle_deg = deg;
-          worst_angle_time[j] = t;
+      if (!options.angles) continue;
+      for (std::size_t j = 0; j < n; ++j) {
+        out.angle_sum[j] += worst_deg[j];
+        if (worst_deg[j] > out.errors[j].max_angle_deg) {
+          out.errors[j].max_angle_deg = worst_deg[j];
+          out.worst_angle_time[j] = t;
         }
       }
     }
+    return out;
   }
+};
+
+}  // namespace
+
+std::vector<NodeError> measure_worst(const Skeleton& skeleton, const Animation& anim,
+                                     std::span<const RotationTrack* const> reference,
+                                     std::span<const RotationTrack* const> candidate,
+                                     const MeasureOptions& options,
+                                     std::span<const CandidatePlay> plays) {
+  const std::size_t n = skeleton.parent.size();
+  const std::vector<float> grid = dense_grid(anim, reference, candidate, options);
+  Measurer m{skeleton, anim, reference, candidate, options, plays, std::vector<bool>(n, false)};
+  std::vector<bool> has_rotation(n, false);
+  for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
+    const int node = anim.rotations[i].node;
+    if (node < 0 || std::size_t(node) >= n) continue;
+    has_rotation[node] = true;
+    for (const CandidatePlay& play : plays)
+      if (candidate_track(candidate, i) || play.blend != options.reference_blend)
+        m.differs[node] = true;
+  }
+  // Blocks of the grid in time order, merged in that order: maxima (first time on ties) and
+  // sums come out the same whatever the number of jobs (sums up to their rounding).
+  const std::size_t blocks = detail::block_count(grid.size(), options.jobs, 512);
+  std::vector<BlockResult> parts(blocks);
+  detail::parallel_blocks(grid.size(), blocks, [&](std::size_t b, std::size_t lo, std::size_t hi) {
+    parts[b] = m.run(std::span<const float>(grid).subspan(lo, hi - lo));
+  });
+  std::vector<NodeError> errors(n);
+  std::vector<double> angle_sum(n, 0.0);
+  std::vector<float> worst_angle_time(n, 0.0f);
+  for (const BlockResult& part : parts)
+    for (std::size_t j = 0; j < n; ++j) {
+      const NodeError& e = part.errors[j];
+      if (e.max_object_mm > errors[j].max_object_mm) {
+        errors[j].max_object_mm = e.max_object_mm;
+        errors[j].worst_time = e.worst_time;
+      }
+      if (e.max_angle_deg > errors[j].max_angle_deg) {
+        errors[j].max_angle_deg = e.max_angle_deg;
+        worst_angle_time[j] = part.worst_angle_time[j];
+      }
+      angle_sum[j] += part.angle_sum[j];
+    }
   for (std::size_t j = 0; j < n; ++j) {
     if (has_rotation[j] && !grid.empty()) errors[j].mean_angle_deg = angle_sum[j] / grid.size();
-    if (errors[j].max_object_mm == 0.0) errors[j].worst_time = float(worst_angle_time[j]);
+    if (errors[j].max_object_mm == 0.0) errors[j].worst_time = worst_angle_time[j];
   }
   return errors;
+}
+
+std::vector<NodeError> measure(const Skeleton& skeleton, const Animation& anim,
+                               std::span<const RotationTrack* const> reference,
+                               std::span<const RotationTrack* const> candidate,
+                               const MeasureOptions& options) {
+  const CandidatePlay play{options.candidate_blend, options.candidate_as_decoded};
+  return measure_worst(skeleton, anim, reference, candidate, options,
+                       std::span<const CandidatePlay>(&play, 1));
 }
 
 }  // namespace rotclean

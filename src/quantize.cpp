@@ -208,14 +208,17 @@ CompressedTrack compress_track(std::span<const float> times, std::span<const glm
     c.inserted = r.inserted;
     if (enc == Encoding::Float) {
       c.values = r.values;
+      // reduce measured exactly this (same grid, same keys); kept-every-key tracks were not.
+      c.max_angle_rad = options.reduce_keys
+                            ? r.max_angle_rad
+                            : max_angle_error(times, values, r.times, r.values, player, sub);
     } else {
       QuantizeOptions qo;
       qo.tolerance_rad = budget;
       // What a player that does not renormalize adds (playback.hpp) counts in the budget.
       qo.accept = [&](std::span<const glm::quat> decoded) {
-        return max_angle_error(times, values, r.times, decoded, player, sub) +
-                   max_length_distortion(decoded) <=
-               budget;
+        c.max_angle_rad = max_angle_error(times, values, r.times, decoded, player, sub);
+        return c.max_angle_rad + max_length_distortion(decoded) <= budget;
       };
       auto q = quantize_keys(r.values, enc, qo);
       if (!q) continue;
@@ -225,7 +228,6 @@ CompressedTrack compress_track(std::span<const float> times, std::span<const glm
     c.encoding = enc;
     c.times = std::move(r.times);
     c.bytes = encoded_bytes(c.times.size(), enc);
-    c.max_angle_rad = max_angle_error(times, values, c.times, c.values, player, sub);
     if (!best || c.bytes < best->bytes) best = std::move(c);
   }
   return std::move(*best);  // Float always yields a candidate

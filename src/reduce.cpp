@@ -108,15 +108,18 @@ class Feasibility {
     glm::dquat r = inv_ * source;
     if (r.w < 0.0) r = -r;
     const glm::dvec3 v(r.x, r.y, r.z);
-    const double s = glm::length(v);
+    const double s = glm::length(v);        // sin(rho): r is a unit quaternion
     const double rho = std::atan2(s, r.w);  // half angle from the start, in [0, pi/2]
     if (rho > rho_limit_ * (1.0 + kMargin) + kTiny) return false;
     const double tau = t - t0_;
-    if (s > 0.0 && std::sin(rho) > sin_tol_h_) {
+    if (s > sin_tol_h_) {
       const glm::dvec3 dir = v / s;
-      const double alpha = std::asin(std::min(1.0, sin_tol_h_ / std::sin(rho)));
-      const double a = std::min(kPi, alpha * (1.0 + kMargin) + kTiny);
-      if (!direction_.add(dir, 2.0 * std::sin(0.5 * a))) return false;
+      // The cone's chord 2 sin(alpha / 2) for sin(alpha) = x, without trigonometry:
+      // 2 sin(alpha / 2) = 2x / sqrt(2 (1 + cos alpha)). The margin scales the chord rather
+      // than the angle; sin being concave on [0, pi / 2], that is never tighter.
+      const double x = std::min(1.0, sin_tol_h_ / s);
+      const double chord = 2.0 * x / std::sqrt(2.0 * (1.0 + std::sqrt(1.0 - x * x)));
+      if (!direction_.add(dir, chord * (1.0 + kMargin) + kTiny)) return false;
     }
     if (constant_speed_ && tau > 0.0) {
       const double reach = rho + tol_h_;
@@ -400,11 +403,11 @@ SharedReduceResult reduce_shared(std::span<const float> times,
 namespace {
 
 // Plays a track at increasing times (a cursor walks the keys), as a glTF player would: clamped
-// outside, short-arc blend inside, keys normalized.
+// outside, short-arc blend inside, keys normalized. The current segment's arc is built once.
 class Playback {
  public:
   Playback(std::span<const float> times, std::span<const glm::quat> values, Player player)
-      : times_(times), player_(player) {
+      : times_(times), player_(player), arc_(glm::dquat(1, 0, 0, 0), glm::dquat(1, 0, 0, 0)) {
     keys_.reserve(values.size());
     for (const glm::quat& q : values) keys_.push_back(normalized(to_d(q)));
   }
@@ -413,10 +416,13 @@ class Playback {
     if (n == 1 || t <= times_[0]) return keys_[0];
     if (t >= times_[n - 1]) return keys_[n - 1];
     while (k_ + 2 < n && t >= times_[k_ + 1]) ++k_;
+    if (arc_k_ != k_) {
+      arc_ = Arc(keys_[k_], keys_[k_ + 1]);
+      arc_k_ = k_;
+    }
     const double ta = times_[k_], tb = times_[k_ + 1];
-    const Arc arc(keys_[k_], keys_[k_ + 1]);
     const double u = (t - ta) / (tb - ta);
-    return player_ == Player::Nlerp ? arc.nlerp(u) : arc.slerp(u);
+    return player_ == Player::Nlerp ? arc_.nlerp(u) : arc_.slerp(u);
   }
 
  private:
@@ -424,6 +430,25 @@ class Playback {
   std::vector<glm::dquat> keys_;
   Player player_;
   std::size_t k_ = 0;
+  Arc arc_;
+  std::size_t arc_k_ = std::numeric_limits<std::size_t>::max();
+};
+
+// The largest of angle_between(a_i, b_i) over many pairs, with one arctangent: the angle
+// 4 atan2(|a - b|, |a + b|) grows with |a - b|^2 / |a + b|^2, so the pair maximizing that ratio
+// (compared by cross-multiplying) is kept and converted at the end.
+struct WorstAngle {
+  double dd = 0.0, ss = 1.0;
+  void add(const glm::dquat& a, glm::dquat b) {
+    if (glm::dot(a, b) < 0.0) b = -b;
+    const glm::dquat d = a - b, s = a + b;
+    const double d2 = glm::dot(d, d), s2 = glm::dot(s, s);
+    if (d2 * ss > dd * s2) {
+      dd = d2;
+      ss = s2;
+    }
+  }
+  double angle() const { return dd == 0.0 ? 0.0 : 4.0 * std::atan2(std::sqrt(dd), std::sqrt(ss)); }
 };
 
 }  // namespace
@@ -449,16 +474,16 @@ double max_angle_error(std::span<const float> source_times,
   Playback source(source_times, source_values, Player::Slerp);
   Playback candidate(candidate_times, candidate_values, player);
   const int per = std::max(0, subdivisions) + 1;
-  double worst = 0.0;
+  WorstAngle worst;
   for (std::size_t k = 0; k < knots.size(); ++k) {
     const int steps = k + 1 < knots.size() ? per : 1;
     for (int m = 0; m < steps; ++m) {
       const double t =
           m == 0 ? knots[k] : knots[k] + (knots[k + 1] - knots[k]) * m / static_cast<double>(per);
-      worst = std::max(worst, angle_between(source.at(t), candidate.at(t)));
+      worst.add(source.at(t), candidate.at(t));
     }
   }
-  return worst;
+  return worst.angle();
 }
 
 }  // namespace rotclean

@@ -54,6 +54,19 @@ Skeleton make_skeleton(const Document& doc) {
   return sk;
 }
 
+namespace {
+
+// a * b for affine matrices (last row 0, 0, 0, 1, as every glTF node transform is): 36
+// multiplications instead of a full product's 64.
+glm::dmat4 affine_product(const glm::dmat4& a, const glm::dmat4& b) {
+  glm::dmat4 r;
+  for (int c = 0; c < 4; ++c) r[c] = a[0] * b[c][0] + a[1] * b[c][1] + a[2] * b[c][2];
+  r[3] += a[3];
+  return r;
+}
+
+}  // namespace
+
 Pose rest_pose(const Skeleton& skeleton) {
   return {skeleton.rest_rotation, skeleton.rest_translation, skeleton.rest_scale};
 }
@@ -99,7 +112,7 @@ void world_matrices(const Skeleton& skeleton, const Pose& pose, std::vector<glm:
                          glm::dvec4(r[2] * s.z, 0.0), glm::dvec4(pose.translation[j], 1.0));
     }
     const int p = skeleton.parent[j];
-    world[j] = p < 0 ? local : world[p] * local;
+    world[j] = p < 0 ? local : affine_product(world[p], local);
   }
 }
 

@@ -25,7 +25,10 @@ struct CleanOptions {
   bool strict = false;            // refuse repairable rule breaks
   double shell_mm = 30.0;         // virtual vertex distance for the object-space metric (30 mm)
   int measure_subdivisions = 4;   // points between keys when measuring
-  WriteOptions write;             // write.meshopt: EXT_meshopt_compression (--meshopt)
+  // Threads for one file (tracks, blocks of the measuring grid); the output does not depend on
+  // it. The CLI's `clean` defaults to the cores this process may use, `batch` to 1 per file.
+  int jobs = 1;
+  WriteOptions write;  // write.meshopt: EXT_meshopt_compression (--meshopt)
 
   // Compression within the budget: every node's virtual vertices (at shell_mm) stay within
   // max_error_mm of the source in model space, for the player asked. reduce = false and

@@ -26,6 +26,14 @@ struct MeasureOptions {
   // it as decoded too (diff of two files: what a player shows of each), rest rotations included.
   bool candidate_as_decoded = false;
   bool reference_as_decoded = false;
+  bool angles = true;  // local angles (max, mean); off: object-space errors only (faster)
+  int jobs = 1;        // threads over blocks of the grid (results do not depend on it)
+};
+
+// One way of playing the candidate (see MeasureOptions).
+struct CandidatePlay {
+  Blend blend = Blend::Slerp;
+  bool as_decoded = false;
 };
 
 struct NodeError {
@@ -42,6 +50,14 @@ std::vector<NodeError> measure(const Skeleton& skeleton, const Animation& anim,
                                std::span<const RotationTrack* const> reference,
                                std::span<const RotationTrack* const> candidate,
                                const MeasureOptions& options = {});
+
+// measure() for several ways of playing the candidate at once (each time's reference pose is
+// computed once): per node and time the worst of them. options' candidate fields are ignored.
+std::vector<NodeError> measure_worst(const Skeleton& skeleton, const Animation& anim,
+                                     std::span<const RotationTrack* const> reference,
+                                     std::span<const RotationTrack* const> candidate,
+                                     const MeasureOptions& options,
+                                     std::span<const CandidatePlay> plays);
 
 // The dense grid `measure` uses for the given tracks over [anim.start, anim.end].
 std::vector<float> dense_grid(const Animation& anim,

@@ -11,6 +11,7 @@
 #include "clean_flags.hpp"
 #include "cli_util.hpp"
 #include "commands.hpp"
+#include "rotclean/batch.hpp"
 #include "rotclean/clean.hpp"
 #include "rotclean/error.hpp"
 
@@ -24,6 +25,7 @@ struct CleanArgs {
   std::string report;
   bool quiet = false;
   bool in_place = false;
+  int jobs = 0;  // 0: the cores this process may use
 };
 
 int run_clean(const CleanArgs& args) {
@@ -32,7 +34,11 @@ int run_clean(const CleanArgs& args) {
     if (!args.in_place) throw UsageError("clean: -o OUT is required (or --in-place)");
     out = args.input;
   }
-  const CleanOptions options = to_clean_options(args.clean);
+  CleanOptions options = to_clean_options(args.clean);
+  if (args.jobs < 0)
+    throw UsageError("--jobs: must be a positive number of threads, got " +
+                     std::to_string(args.jobs));
+  options.jobs = args.jobs > 0 ? args.jobs : available_cores();
   const bool report_to_stdout = args.report == "-";
   if (!args.report.empty() && !report_to_stdout) {
     std::error_code ec;
@@ -70,6 +76,10 @@ CLI::App* add_clean_command(CLI::App& app, Handler& handler) {
       ->type_name("FILE.json");
   cmd->add_flag("-q,--quiet", args->quiet, "Print neither warnings nor the table");
   cmd->add_flag("--in-place", args->in_place, "Allow the output to be the input (atomic rewrite)");
+  cmd->add_option("-j,--jobs", args->jobs,
+                  "Threads for this file (default: the cores this process may use); the output "
+                  "is the same for every value")
+      ->type_name("N");
   cmd->callback([&handler, args] { handler = [args] { return run_clean(*args); }; });
   return cmd;
 }
