@@ -6,11 +6,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "parallel.hpp"
 #include "rotclean/playback.hpp"
 #include "rotclean/quat.hpp"
 #include "rotclean/sample.hpp"
+#include "track_cursor.hpp"
 
 namespace rotclean {
 namespace {
@@ -111,34 +113,60 @@ struct Measurer {
   std::span<const CandidatePlay> plays;
   std::vector<bool> differs;  // the candidate may play the node's rotation differently
 
-  void pose_reference(float t, Pose& ref) const {
-    const std::size_t n = skeleton.parent.size();
-    pose_at(skeleton, anim, reference, t, options.reference_blend, ref);
-    if (!options.reference_as_decoded) {
-      normalize_all(ref.rotation);  // the source as the spec means it (rest rotations included)
-      return;
+  // The cursors of one block: the reference's, and per play the candidate's (a null entry:
+  // the reference's track, played that way; nullopt where the reference's value is used).
+  struct Cursors {
+    std::vector<detail::TrackCursor> ref;
+    std::vector<std::vector<std::optional<detail::TrackCursor>>> cand;
+  };
+
+  Cursors cursors() const {
+    Cursors c;
+    const std::size_t tracks = anim.rotations.size();
+    for (std::size_t i = 0; i < tracks; ++i)
+      c.ref.emplace_back(reference_track(anim, reference, i), options.reference_blend,
+                         options.reference_as_decoded);
+    for (const CandidatePlay& play : plays) {
+      c.cand.emplace_back(tracks);
+      for (std::size_t i = 0; i < tracks; ++i) {
+        const RotationTrack* track = candidate_track(candidate, i);
+        if (!track && play.blend == options.reference_blend) continue;
+        c.cand.back()[i].emplace(track ? *track : reference_track(anim, reference, i), play.blend,
+                                 play.as_decoded);
+      }
     }
-    for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
-      const int node = anim.rotations[i].node;
-      if (node >= 0 && std::size_t(node) < n)
-        ref.rotation[node] =
-            sample_as_decoded(reference_track(anim, reference, i), t, options.reference_blend);
-    }
+    return c;
   }
 
-  void pose_candidate(float t, const CandidatePlay& play, const Pose& ref, Pose& cand) const {
+  void pose_reference(float t, std::vector<detail::TrackCursor>& cur, Pose& ref) const {
+    const std::size_t n = skeleton.parent.size();
+    ref.rotation = skeleton.rest_rotation;  // assignment reuses the storage
+    ref.translation = skeleton.rest_translation;
+    ref.scale = skeleton.rest_scale;
+    for (const Vec3Channel& ch : anim.translations)
+      if (ch.node >= 0 && std::size_t(ch.node) < n)
+        ref.translation[ch.node] = glm::dvec3(sample(ch.track, t));
+    for (const Vec3Channel& ch : anim.scales)
+      if (ch.node >= 0 && std::size_t(ch.node) < n)
+        ref.scale[ch.node] = glm::dvec3(sample(ch.track, t));
+    for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
+      const int node = anim.rotations[i].node;
+      if (node >= 0 && std::size_t(node) < n) ref.rotation[node] = cur[i].at(t);
+    }
+    // The source as the spec means it: unit rotations, rest rotations included.
+    if (!options.reference_as_decoded) normalize_all(ref.rotation);
+  }
+
+  void pose_candidate(float t, const CandidatePlay& play,
+                      std::vector<std::optional<detail::TrackCursor>>& cur, const Pose& ref,
+                      Pose& cand) const {
     const std::size_t n = skeleton.parent.size();
     cand.rotation = ref.rotation;  // same sizes: copies without allocating
     for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
       const int node = anim.rotations[i].node;
-      if (node < 0 || std::size_t(node) >= n) continue;
-      const RotationTrack* c = candidate_track(candidate, i);
-      if (!c) {
-        if (play.blend == options.reference_blend) continue;  // the reference, in place
-        c = &reference_track(anim, reference, i);
-      }
-      cand.rotation[node] = play.as_decoded ? sample_as_decoded(*c, t, play.blend)
-                                            : glm::normalize(glm::dquat(sample(*c, t, play.blend)));
+      if (node < 0 || std::size_t(node) >= n || !cur[i]) continue;
+      const glm::dquat q = cur[i]->at(t);
+      cand.rotation[node] = play.as_decoded ? q : glm::normalize(q);
     }
   }
 
@@ -150,14 +178,15 @@ struct Measurer {
     Pose ref = rest_pose(skeleton), cand = ref;
     std::vector<glm::dmat4> world_ref(n), world_cand(n);
     std::vector<double> worst_deg(n);
+    Cursors cur = cursors();
     for (float t : times) {
-      pose_reference(t, ref);
+      pose_reference(t, cur.ref, ref);
       world_matrices(skeleton, ref, world_ref, false);
       cand.translation = ref.translation;
       cand.scale = ref.scale;
       std::fill(worst_deg.begin(), worst_deg.end(), 0.0);
-      for (const CandidatePlay& play : plays) {
-        pose_candidate(t, play, ref, cand);
+      for (std::size_t p = 0; p < plays.size(); ++p) {
+        pose_candidate(t, plays[p], cur.cand[p], ref, cand);
         world_matrices(skeleton, cand, world_cand, false);
         for (std::size_t j = 0; j < n; ++j) {
           NodeError& e = out.errors[j];

@@ -9,25 +9,35 @@
 
 namespace rotclean {
 
-glm::dquat three_slerp(const glm::dquat& a, const glm::dquat& b, double t) {
-  if (t == 0.0) return a;
-  if (t == 1.0) return b;
-  if (a == b) return a;
-  double s = 1.0 - t;
+ThreeArc::ThreeArc(const glm::dquat& from, const glm::dquat& to) : a(from), b(to) {
+  same = a == b;
   const double cos = glm::dot(a, b);
-  const double dir = cos >= 0.0 ? 1.0 : -1.0;
+  dir = cos >= 0.0 ? 1.0 : -1.0;
   const double sqr_sin = 1.0 - cos * cos;
-  if (sqr_sin > std::numeric_limits<double>::epsilon()) {
-    const double sin = std::sqrt(sqr_sin);
-    const double len = std::atan2(sin, cos * dir);
-    s = std::sin(s * len) / sin;
-    t = std::sin(t * len) / sin;
+  lerp = !(sqr_sin > std::numeric_limits<double>::epsilon());
+  if (!lerp) {
+    sin_len = std::sqrt(sqr_sin);
+    len = std::atan2(sin_len, cos * dir);
+  }
+}
+
+glm::dquat ThreeArc::at(double t) const {
+  if (t == 0.0 || same) return a;
+  if (t == 1.0) return b;
+  double s = 1.0 - t;
+  if (!lerp) {
+    s = std::sin(s * len) / sin_len;
+    t = std::sin(t * len) / sin_len;
   }
   const double t_dir = t * dir;
   glm::dquat r(a.w * s + b.w * t_dir, a.x * s + b.x * t_dir, a.y * s + b.y * t_dir,
                a.z * s + b.z * t_dir);
-  if (s == 1.0 - t) r = r * (1.0 / std::sqrt(glm::dot(r, r)));  // the lerp fallback
+  if (lerp) r = r * (1.0 / std::sqrt(glm::dot(r, r)));
   return r;
+}
+
+glm::dquat three_slerp(const glm::dquat& a, const glm::dquat& b, double t) {
+  return ThreeArc(a, b).at(t);
 }
 
 namespace {

@@ -22,6 +22,20 @@ namespace rotclean {
 // machine epsilon (which raw keys longer than 1 can reach even for distinct keys).
 glm::dquat three_slerp(const glm::dquat& a, const glm::dquat& b, double t);
 
+// three_slerp with the pair's arc computed once, for many t on one segment (same results).
+struct ThreeArc {
+  ThreeArc() = default;
+  ThreeArc(const glm::dquat& from, const glm::dquat& to);
+  glm::dquat at(double t) const;
+
+  glm::dquat a{1, 0, 0, 0}, b{1, 0, 0, 0};
+  double dir = 1.0;      // the short arc: b's sign by the raw dot product
+  double len = 0.0;      // atan2(sqrt(1 - cos^2), |cos|); 0 when three lerps
+  double sin_len = 0.0;  // sqrt(1 - cos^2)
+  bool lerp = true;      // 1 - cos^2 at most machine epsilon: a normalized lerp
+  bool same = false;     // a == b: three returns a
+};
+
 // `track` at time t as decoded keys are played: STEP and clamped times give the key as stored,
 // LINEAR gives three_slerp (Blend::Slerp) or a normalized nlerp (Blend::Nlerp: players that
 // nlerp normalize), CUBICSPLINE the normalized spline (three normalizes it too).

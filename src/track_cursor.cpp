@@ -1,0 +1,45 @@
+// See track_cursor.hpp.
+#include "track_cursor.hpp"
+
+#include "rotclean/sample.hpp"
+
+namespace rotclean::detail {
+
+TrackCursor::TrackCursor(const RotationTrack& track, Blend blend, bool as_decoded)
+    : track_(&track), blend_(blend), as_decoded_(as_decoded) {
+  keys_.reserve(track.values.size());
+  for (const glm::quat& q : track.values) {
+    const glm::dquat d = reduce_detail::to_d(q);
+    keys_.push_back(as_decoded ? d : reduce_detail::normalized(d));
+  }
+}
+
+void TrackCursor::enter(std::size_t k) {
+  if (arc_k_ == k) return;
+  arc_k_ = k;
+  if (as_decoded_ && blend_ == Blend::Slerp) {
+    three_ = ThreeArc(keys_[k], keys_[k + 1]);
+  } else {
+    arc_ = reduce_detail::Arc(keys_[k], keys_[k + 1]);
+  }
+}
+
+glm::dquat TrackCursor::at(float t) {
+  const std::vector<float>& times = track_->times;
+  const std::size_t n = std::min(times.size(), keys_.size());
+  if (n == 0) return glm::dquat(1, 0, 0, 0);
+  if (track_->interpolation == Interpolation::CubicSpline)
+    return glm::normalize(glm::dquat(sample(*track_, t, blend_)));
+  if (!(t > times.front())) return keys_[0];  // also catches NaN
+  if (t >= times[n - 1]) return keys_[n - 1];
+  if (k_ + 1 >= n || t < times[k_]) k_ = 0;  // times went back: start over
+  while (k_ + 2 < n && t >= times[k_ + 1]) ++k_;
+  if (track_->interpolation == Interpolation::Step) return keys_[k_];
+  enter(k_);
+  const double t0 = times[k_], t1 = times[k_ + 1];
+  const double u = (double(t) - t0) / (t1 - t0);
+  if (blend_ == Blend::Nlerp) return arc_.nlerp(u);
+  return as_decoded_ ? three_.at(u) : arc_.slerp(u);
+}
+
+}  // namespace rotclean::detail
