@@ -80,6 +80,11 @@ bool is_animated(const BudgetOptions& options, int node) {
          (static_cast<std::size_t>(node) < options.animated.size() && options.animated[node]);
 }
 
+double weight_of(const BudgetOptions& options, int node) {
+  const auto a = static_cast<std::size_t>(node);
+  return a < options.weight.size() && options.weight[a] > 0.0 ? options.weight[a] : 1.0;
+}
+
 }  // namespace
 
 std::vector<NodeTolerance> split_budget(const Skeleton& skeleton, const BudgetOptions& options) {
@@ -93,12 +98,17 @@ std::vector<NodeTolerance> split_budget(const Skeleton& skeleton, const BudgetOp
   for (std::size_t v = 0; v < n; ++v) {
     out[v].bound_mm = bound[v] * 1e3;
     int shares = 0;
-    for_chain(skeleton, levers, static_cast<int>(v), shell_m,
-              [&](int a, double) { shares += is_animated(options, a); });
-    const double split =
-        options.rule == SplitRule::Sum ? std::max(shares, 1) : std::sqrt(std::max(shares, 1));
+    double weights = 0.0;
+    for_chain(skeleton, levers, static_cast<int>(v), shell_m, [&](int a, double) {
+      shares += is_animated(options, a);
+      if (is_animated(options, a)) weights += weight_of(options, a);
+    });
+    const bool sum = options.rule == SplitRule::Sum;
     for_chain(skeleton, levers, static_cast<int>(v), shell_m, [&](int a, double d) {
-      const double c = bound[v] / (split * levers.kappa[a] * d);
+      // Sum: the share w_a / sum w (1 / n with equal weights); RootSumSquare: 1 / sqrt(n).
+      const double share = sum ? (weights > 0.0 ? weight_of(options, a) / weights : 1.0)
+                               : 1.0 / std::sqrt(std::max(shares, 1));
+      const double c = bound[v] * share / (levers.kappa[a] * d);
       if (c < chord[a]) {
         chord[a] = c;
         out[a].binding_node = static_cast<int>(v);

@@ -264,7 +264,7 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       std::vector<RotationTrack> cleaned;
       for (const RotationChannel& rc : anim.rotations) cleaned.push_back(rc.track);
       detail::AnimationOutcome outcome = detail::compress_animation(
-          skeleton, doc, anim, cleaned, reference, stored, node_errors, options);
+          skeleton, anim, cleaned, reference, stored, node_errors, options);
       ar.budget_scale = outcome.budget_scale;
       errors = std::move(outcome.errors);
       ar.budget_evaluations = outcome.evaluations;

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <map>
 #include <optional>
+#include <set>
 
 #include "parallel.hpp"
 #include "rotclean/budget.hpp"
@@ -495,6 +496,93 @@ void loosen(const Skeleton& skeleton, const BudgetOptions& bo, const std::vector
   }
 }
 
+// One way of spending the budget: the tracks and tolerances refinement and loosening kept.
+struct Pass {
+  std::vector<Candidate> cands;
+  std::vector<NodeTolerance> tols;
+  double scale = 1.0;
+  int evaluations = 0;
+};
+
+// The split bo gives, loosened by one factor (refine_budget) and then node by node (loosen)
+// while the full pose stays within kTarget of every bound.
+Pass refine_pass(const Skeleton& skeleton, const BudgetOptions& bo,
+                 const std::vector<double>& bound, const Compressor& comp) {
+  // The refinement's last passing evaluation is the one it keeps: remember its tracks.
+  std::vector<Candidate> kept;
+  std::vector<double> kept_tols;
+  EvaluateBudget evaluate = [&](std::span<const NodeTolerance> tols) {
+    std::vector<Candidate> c = comp.run(tols);
+    std::vector<double> mm = object_mm(comp.measure(c, 0.0));
+    if (within(mm, bound, kTarget)) {
+      kept = std::move(c);
+      kept_tols.clear();
+      for (const NodeTolerance& t : tols) kept_tols.push_back(t.angle_rad);
+    }
+    return mm;
+  };
+  const RefinedBudget refined = refine_budget(skeleton, bo, evaluate);
+  Pass pass;
+  pass.tols = refined.tolerances;
+  pass.scale = refined.scale;
+  pass.evaluations = refined.evaluations;
+  bool same = kept_tols.size() == pass.tols.size();
+  for (std::size_t v = 0; same && v < pass.tols.size(); ++v)
+    same = kept_tols[v] == pass.tols[v].angle_rad;
+  pass.cands = same ? std::move(kept) : comp.run(pass.tols);
+  if (!refined.measured_mm.empty())
+    loosen(skeleton, bo, bound, comp, refined.measured_mm, pass.tols, pass.cands, pass.evaluations);
+  return pass;
+}
+
+// Rotation bytes the candidates store as the writer does: each distinct output and each distinct
+// time input once (meshopt's compression aside).
+std::size_t stored_bytes(const std::vector<Candidate>& cands) {
+  std::set<std::vector<float>> inputs, outputs;
+  std::size_t bytes = 0;
+  for (const Candidate& c : cands) {
+    if (c.dropped) continue;
+    const std::size_t keys = c.write.times.size();
+    std::vector<float> values{float(c.encoding), float(c.meshopt_bits)};
+    for (const glm::quat& q : c.write.values) values.insert(values.end(), {q.x, q.y, q.z, q.w});
+    if (outputs.insert(std::move(values)).second)
+      bytes += encoded_bytes(keys, c.encoding) - 4 * keys;
+    if (inputs.insert(c.write.times).second) bytes += 4 * keys;
+  }
+  return bytes;
+}
+
+// Weights for a second split (BudgetOptions::weight): 1/4 for a node whose track stores no more
+// bytes with a quarter of the tolerance it was given (its error buys nothing), 1 elsewhere. Empty
+// when no node qualifies or every one does.
+std::vector<double> donor_weights(const Compressor& comp, const Pass& pass, std::size_t n) {
+  const std::span<const RotationTrack> cleaned = comp.cleaned;
+  std::vector<char> donor(cleaned.size(), 0);
+  detail::parallel_items(cleaned.size(), comp.options.jobs, [&](std::size_t i) {
+    const Candidate& c = pass.cands[i];
+    const int node = comp.anim.rotations[i].node;
+    if (c.tolerance_rad <= 0.0 || c.dropped || node < 0 || static_cast<std::size_t>(node) >= n)
+      return;
+    const Candidate tight = comp.compress_one(i, 0.25 * c.tolerance_rad);
+    donor[i] = encoded_bytes(tight.write.times.size(), tight.encoding) <=
+               encoded_bytes(c.write.times.size(), c.encoding);
+  });
+  std::vector<double> w(n, 1.0);
+  std::size_t donors = 0, takers = 0;
+  for (std::size_t i = 0; i < cleaned.size(); ++i) {
+    if (pass.cands[i].tolerance_rad <= 0.0 || pass.cands[i].dropped) continue;
+    const auto node = static_cast<std::size_t>(comp.anim.rotations[i].node);
+    if (donor[i]) {
+      w[node] = 0.25;
+      ++donors;
+    } else {
+      ++takers;
+    }
+  }
+  if (donors == 0 || takers == 0) return {};
+  return w;
+}
+
 }  // namespace
 
 double final_grid_hz(const Animation& anim) {
@@ -539,13 +627,12 @@ std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animat
   return measure_worst(skeleton, anim, reference, candidate, options, plays);
 }
 
-AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& doc, Animation& anim,
+AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
                                     std::span<const RotationTrack> cleaned,
                                     std::span<const RotationTrack> reference,
                                     std::span<const StoredTrack> stored,
                                     const std::vector<std::pair<int, double>>& node_error_mm,
                                     const CleanOptions& options) {
-  (void)doc;
   const std::size_t n = skeleton.parent.size();
   BudgetOptions bo;
   bo.max_error_mm = options.max_error_mm;
@@ -559,50 +646,41 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& do
       bo.animated[static_cast<std::size_t>(node)] = true;
   }
   const std::vector<double> bound = node_bounds_mm(n, options.max_error_mm, node_error_mm);
-  Compressor comp{skeleton, anim, cleaned, reference, stored, options};
+  const Compressor comp{skeleton, anim, cleaned, reference, stored, options};
 
-  // The refinement's last passing evaluation is the one it keeps: remember its tracks.
-  std::vector<Candidate> kept;
-  std::vector<double> kept_tols;
-  EvaluateBudget evaluate = [&](std::span<const NodeTolerance> tols) {
-    std::vector<Candidate> c = comp.run(tols);
-    std::vector<double> mm = object_mm(comp.measure(c, 0.0));
-    if (within(mm, bound, kTarget)) {
-      kept = std::move(c);
-      kept_tols.clear();
-      for (const NodeTolerance& t : tols) kept_tols.push_back(t.angle_rad);
+  // The equal split first; then, if some tracks store no fewer bytes with a quarter of their
+  // error, a split that gives their share to the others. The pass that stores less is kept.
+  Pass pass = refine_pass(skeleton, bo, bound, comp);
+  int evaluations = pass.evaluations;
+  if (options.reduce || options.quantize == QuantizeMode::Auto) {
+    bo.weight = donor_weights(comp, pass, n);
+    if (!bo.weight.empty()) {
+      Pass weighted = refine_pass(skeleton, bo, bound, comp);
+      evaluations += weighted.evaluations;
+      if (stored_bytes(weighted.cands) < stored_bytes(pass.cands)) {
+        pass = std::move(weighted);
+      } else {
+        bo.weight.clear();  // tighten below applies to the kept pass's split
+      }
     }
-    return mm;
-  };
-  RefinedBudget refined = refine_budget(skeleton, bo, evaluate);
-  std::vector<NodeTolerance> tols = refined.tolerances;
-  auto same_tols = [&] {
-    if (kept_tols.size() != tols.size()) return false;
-    for (std::size_t v = 0; v < tols.size(); ++v)
-      if (kept_tols[v] != tols[v].angle_rad) return false;
-    return true;
-  };
-  std::vector<Candidate> cands = same_tols() ? std::move(kept) : comp.run(tols);
-  int evaluations = refined.evaluations;
-  if (!refined.measured_mm.empty())
-    loosen(skeleton, bo, bound, comp, refined.measured_mm, tols, cands, evaluations);
+  }
 
   // The final check: the full pose on the dense grid and at 1 kHz.
   AnimationOutcome outcome;
   for (int round = 0;; ++round) {
-    outcome.errors = comp.measure(cands, final_grid_hz(anim));
+    outcome.errors = comp.measure(pass.cands, final_grid_hz(anim));
     std::vector<double> mm = object_mm(outcome.errors);
     ++evaluations;
     if (within(mm, bound, 1.0) || round == kTightenRounds) break;
-    tighten(skeleton, mm, bo, tols, 0.8);
-    cands = comp.run(tols);
+    tighten(skeleton, mm, bo, pass.tols, 0.8);
+    pass.cands = comp.run(pass.tols);
   }
 
-  outcome.budget_scale = refined.scale;
+  outcome.budget_scale = pass.scale;
   outcome.evaluations = evaluations;
   for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
     RotationChannel& rc = anim.rotations[i];
-    Candidate& c = cands[i];
+    Candidate& c = pass.cands[i];
     TrackOutcome t;
     t.constant = c.constant;
     t.dropped = c.dropped;

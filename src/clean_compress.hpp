@@ -57,7 +57,7 @@ std::string budget_key(const CleanOptions& options);
 // against `cleaned` (the tracks as cleaned, one per anim.rotations) and `reference` (the source
 // as a player plays it, for the full-pose checks). node_error_mm: per-node bounds resolved from
 // --joint-error.
-AnimationOutcome compress_animation(const Skeleton& skeleton, const Document& doc, Animation& anim,
+AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
                                     std::span<const RotationTrack> cleaned,
                                     std::span<const RotationTrack> reference,
                                     std::span<const StoredTrack> stored,

@@ -69,6 +69,61 @@ const char* to_string(QuantizeMode mode) {
   return "?";
 }
 
+namespace {
+
+// The best code for one key among floor / ceil of each component widened by `extra` steps.
+struct KeyCode {
+  std::array<int, 4> code{};
+  glm::dquat decoded{1.0, 0.0, 0.0, 0.0};
+  double angle = std::numeric_limits<double>::infinity();
+  double score = std::numeric_limits<double>::infinity();
+  double len_err = 0.0;
+};
+
+struct KeySearch {
+  int scale;
+  double bound;  // quantization_error_bound: never exceeded
+  const QuantizeOptions& options;
+
+  // `prev` (decoded) and `sign` (the source pair's direction) when the key has a predecessor.
+  KeyCode best(const glm::dquat& src, const glm::dquat* prev, double sign, int extra) const {
+    const double f[4] = {src.x, src.y, src.z, src.w};
+    std::array<std::array<int, 4>, 4> per{};  // candidate codes per component
+    std::array<int, 4> count{};
+    for (int i = 0; i < 4; ++i) {
+      const double base = f[i] * scale;
+      const int lo = static_cast<int>(std::floor(base)) - extra;
+      const int hi = static_cast<int>(std::ceil(base)) + extra;
+      for (int c = lo; c <= hi && count[i] < 4; ++c)
+        if (c >= -scale && c <= scale) per[i][count[i]++] = c;
+    }
+    // A player that applies the key without normalizing moves points by ||q|^2 - 1| |R - I|
+    // besides the angle error (playback.hpp); |R - I| is the source key's 2 sin(theta / 2).
+    const double lever =
+        2.0 * std::min(1.0, std::sqrt(src.x * src.x + src.y * src.y + src.z * src.z));
+    KeyCode out;
+    for (int a = 0; a < count[0]; ++a)
+      for (int b = 0; b < count[1]; ++b)
+        for (int d = 0; d < count[2]; ++d)
+          for (int e = 0; e < count[3]; ++e) {
+            const std::array<int, 4> c = {per[0][a], per[1][b], per[2][d], per[3][e]};
+            const glm::dquat dec = decoded_d(c, scale);
+            const double len = std::sqrt(glm::dot(dec, dec));
+            const double len_err = std::abs(len - 1.0);
+            if (len_err > options.length_tolerance) continue;
+            if (prev && sign * glm::dot(*prev, dec) < options.min_dot) continue;
+            const double angle = angle_between(src, dec * (1.0 / len));
+            if (angle > bound) continue;  // keep quantization_error_bound's promise
+            // Both move a point at unit distance: weigh the distortion like an angle.
+            const double score = angle + std::abs(len * len - 1.0) * lever;
+            if (score < out.score) out = {c, dec, angle, score, len_err};
+          }
+    return out;
+  }
+};
+
+}  // namespace
+
 std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, Encoding encoding,
                                             const QuantizeOptions& options) {
   if (encoding == Encoding::Float) return std::nullopt;
@@ -76,7 +131,7 @@ std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, E
   // Bytes are coarse enough that a code one step past floor / ceil is sometimes the only one
   // with unit length or the right sign; shorts always have one among floor / ceil.
   const int extra = encoding == Encoding::Int8 ? 1 : 0;
-  const double bound = quantization_error_bound(encoding);
+  const KeySearch search{scale, quantization_error_bound(encoding), options};
   QuantizedTrack out;
   out.encoding = encoding;
   out.decoded.reserve(values.size());
@@ -84,58 +139,17 @@ std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, E
   glm::dquat prev_src(1.0, 0.0, 0.0, 0.0), prev_dec(1.0, 0.0, 0.0, 0.0);
   for (std::size_t k = 0; k < values.size(); ++k) {
     const glm::dquat src = normalized(to_d(values[k]));
-    const double f[4] = {src.x, src.y, src.z, src.w};
-    std::array<std::array<int, 4>, 4> options_per{};  // candidate codes per component
-    std::array<int, 4> count{};
-    for (int i = 0; i < 4; ++i) {
-      const double base = f[i] * scale;
-      const int lo = static_cast<int>(std::floor(base)) - extra;
-      const int hi = static_cast<int>(std::ceil(base)) + extra;
-      for (int c = lo; c <= hi && count[i] < 4; ++c) {
-        if (c >= -scale && c <= scale) options_per[i][count[i]++] = c;
-      }
-    }
     // The source pair's direction: a player negates the second key only when dot < 0.
     const double sign = k == 0 || glm::dot(prev_src, src) >= 0.0 ? 1.0 : -1.0;
-    // A player that applies the key without normalizing moves points by ||q|^2 - 1| |R - I|
-    // besides the angle error (playback.hpp); |R - I| is the source key's 2 sin(theta / 2).
-    const double lever =
-        2.0 * std::min(1.0, std::sqrt(src.x * src.x + src.y * src.y + src.z * src.z));
-    double best_angle = std::numeric_limits<double>::infinity();
-    double best_score = std::numeric_limits<double>::infinity();
-    std::array<int, 4> best{};
-    glm::dquat best_dec(1.0, 0.0, 0.0, 0.0);
-    double best_len_err = 0.0;
-    std::array<int, 4> c{};
-    for (int a = 0; a < count[0]; ++a)
-      for (int b = 0; b < count[1]; ++b)
-        for (int d = 0; d < count[2]; ++d)
-          for (int e = 0; e < count[3]; ++e) {
-            c = {options_per[0][a], options_per[1][b], options_per[2][d], options_per[3][e]};
-            const glm::dquat dec = decoded_d(c, scale);
-            const double len = std::sqrt(glm::dot(dec, dec));
-            const double len_err = std::abs(len - 1.0);
-            if (len_err > options.length_tolerance) continue;
-            if (k > 0 && sign * glm::dot(prev_dec, dec) < options.min_dot) continue;
-            const double angle = angle_between(src, dec * (1.0 / len));
-            if (angle > bound) continue;  // keep quantization_error_bound's promise
-            // Both move a point at unit distance: weigh the distortion like an angle.
-            const double score = angle + std::abs(len * len - 1.0) * lever;
-            if (score < best_score) {
-              best_score = score;
-              best_angle = angle;
-              best = c;
-              best_dec = dec;
-              best_len_err = len_err;
-            }
-          }
-    if (!(best_angle <= options.tolerance_rad)) return std::nullopt;
-    out.max_angle_rad = std::max(out.max_angle_rad, best_angle);
-    out.max_length_error = std::max(out.max_length_error, best_len_err);
-    for (int i = 0; i < 4; ++i) out.codes.push_back(static_cast<std::int16_t>(best[i]));
-    out.decoded.push_back(to_f(best_dec));
+    const glm::dquat* prev = k > 0 ? &prev_dec : nullptr;
+    const KeyCode best = search.best(src, prev, sign, extra);
+    if (!(best.angle <= options.tolerance_rad)) return std::nullopt;
+    out.max_angle_rad = std::max(out.max_angle_rad, best.angle);
+    out.max_length_error = std::max(out.max_length_error, best.len_err);
+    for (int i = 0; i < 4; ++i) out.codes.push_back(static_cast<std::int16_t>(best.code[i]));
+    out.decoded.push_back(to_f(best.decoded));
     prev_src = src;
-    prev_dec = best_dec;
+    prev_dec = best.decoded;
   }
   if (options.accept && !options.accept(out.decoded)) return std::nullopt;
   return out;

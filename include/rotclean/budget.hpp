@@ -44,6 +44,11 @@ struct BudgetOptions {
   // Nodes whose rotation may err (they have a rotation track that will be rewritten). Empty:
   // every node. Nodes that keep their rotation exactly take no share of anyone's budget.
   std::vector<bool> animated;
+  // Per-node weights of the Sum split (empty: all 1): node a's share of a vertex bound B_v is
+  // B_v w_a / (sum of w over v's animated chain), so the guarantee holds for any positive
+  // weights. A node whose track stores no fewer bytes with less error gets a small weight, and
+  // the nodes that can turn error into bytes get the rest.
+  std::vector<double> weight;
 };
 
 struct NodeTolerance {
