@@ -10,9 +10,12 @@
 #include <cstdio>
 #include <sstream>
 
+#include "svg_draw.hpp"
+
 namespace rotclean {
 
 namespace {
+using namespace svg;  // esc, num, general, Box, Axes, axes_frame, ...
 
 const char* mode_color(const std::string& mode) {
   if (mode == "slerp") return "#1f77b4";
@@ -28,112 +31,6 @@ const char* mode_dash(const std::string& mode) {
   if (mode == "nlerp") return " stroke-dasharray='6 3'";
   if (mode == "squad") return " stroke-dasharray='2 2'";
   return "";
-}
-
-std::string esc(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        o += "&amp;";
-        break;
-      case '<':
-        o += "&lt;";
-        break;
-      case '>':
-        o += "&gt;";
-        break;
-      case '"':
-        o += "&quot;";
-        break;
-      default:
-        o += c;
-    }
-  }
-  return o;
-}
-
-// Long node names (exporters write GUIDs) are cut so titles stay inside their panel.
-std::string shorten(const std::string& s, std::size_t n) {
-  return s.size() <= n ? s : s.substr(0, n - 1) + "~";
-}
-
-std::string num(double v, int decimals = 1) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
-
-std::string general(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.4g", v);
-  return buf;
-}
-
-// A "nice" tick step (1, 2 or 5 times a power of ten) giving about `count` ticks over `range`.
-double nice_step(double range, int count) {
-  if (!(range > 0.0)) return 1.0;
-  const double raw = range / count;
-  const double p = std::pow(10.0, std::floor(std::log10(raw)));
-  const double f = raw / p;
-  return (f < 1.5 ? 1.0 : f < 3.5 ? 2.0 : f < 7.5 ? 5.0 : 10.0) * p;
-}
-
-struct Box {
-  double x, y, w, h;  // pixels
-};
-
-// Maps data (x in [x0, x1], y in [y0, y1]) into a box, y up. With log_floor > 0 the y axis is
-// logarithmic: y0, y1 are powers of ten, values below log_floor sit on the floor.
-struct Axes {
-  Box box;
-  double x0, x1, y0, y1;
-  double log_floor = 0.0;
-  double px(double x) const { return box.x + (x - x0) / (x1 - x0) * box.w; }
-  double py(double y) const {
-    if (log_floor > 0.0) {
-      const double v = std::log10(std::max(y, log_floor));
-      return box.y + box.h - (v - std::log10(y0)) / (std::log10(y1) - std::log10(y0)) * box.h;
-    }
-    return box.y + box.h - (y - y0) / (y1 - y0) * box.h;
-  }
-};
-
-void axes_frame(std::ostringstream& o, const Axes& a, const std::string& xlabel,
-                const std::string& ylabel, bool y_from_zero) {
-  o << "<rect x='" << num(a.box.x) << "' y='" << num(a.box.y) << "' width='" << num(a.box.w)
-    << "' height='" << num(a.box.h) << "' fill='#fcfcfc' stroke='#888' stroke-width='1'/>\n";
-  const double xs = nice_step(a.x1 - a.x0, 6);
-  for (double x = std::ceil(a.x0 / xs - 1e-9) * xs; x <= a.x1 + 1e-9 * xs; x += xs) {
-    const double X = a.px(x);
-    o << "<line x1='" << num(X) << "' y1='" << num(a.box.y) << "' x2='" << num(X) << "' y2='"
-      << num(a.box.y + a.box.h) << "' stroke='#e4e4e4'/>"
-      << "<text x='" << num(X) << "' y='" << num(a.box.y + a.box.h + 13)
-      << "' text-anchor='middle' font-size='11'>" << general(std::fabs(x) < 1e-12 ? 0 : x)
-      << "</text>\n";
-  }
-  std::vector<double> yticks;
-  if (a.log_floor > 0.0) {
-    for (double y = a.y0; y <= a.y1 * 1.0001; y *= 10.0) yticks.push_back(y);
-  } else {
-    const double ys = nice_step(a.y1 - a.y0, 4);
-    for (double y = (y_from_zero ? 0.0 : std::ceil(a.y0 / ys - 1e-9) * ys); y <= a.y1 + 1e-9 * ys;
-         y += ys)
-      yticks.push_back(std::fabs(y) < 1e-12 * ys ? 0.0 : y);
-  }
-  for (double y : yticks) {
-    const double Y = a.py(y);
-    o << "<line x1='" << num(a.box.x) << "' y1='" << num(Y) << "' x2='" << num(a.box.x + a.box.w)
-      << "' y2='" << num(Y) << "' stroke='#e4e4e4'/>"
-      << "<text x='" << num(a.box.x - 4) << "' y='" << num(Y + 4)
-      << "' text-anchor='end' font-size='11'>" << general(y) << "</text>\n";
-  }
-  o << "<text x='" << num(a.box.x + a.box.w / 2) << "' y='" << num(a.box.y + a.box.h + 27)
-    << "' text-anchor='middle' font-size='11' fill='#444'>" << esc(xlabel) << "</text>\n";
-  const double lx = a.box.x - 46, ly = a.box.y + a.box.h / 2;
-  o << "<text x='" << num(lx) << "' y='" << num(ly) << "' text-anchor='middle' font-size='11' "
-    << "fill='#444' transform='rotate(-90 " << num(lx) << " " << num(ly) << ")'>" << esc(ylabel)
-    << "</text>\n";
 }
 
 // A polyline of (x, y) data, thinned to a min / max pair per two-pixel column.
