@@ -106,6 +106,58 @@ TEST(Cli, UsageErrorsExitTwo) {
   }
 }
 
+// Every numeric flag of every command answers a bad value in words, on one short line that names
+// the flag and the unit (CLI11's own answer printed the range of a double in 300 digits).
+TEST(Cli, NumericFlagsSayWhatTheyWantInWords) {
+  test::TempDir dir;
+  const std::string in = test::testdata("RiggedSimple/RiggedSimple.glb").string();
+  const std::string out = (dir / "out.glb").string();
+  struct Case {
+    std::vector<std::string> args;
+    std::string flag, words;
+  };
+  const std::vector<std::string> clean = {"clean", in, "-o", out};
+  const std::vector<std::string> diff = {"diff", in};
+  const std::vector<std::string> batch = {"batch", in, "-o", (dir / "b").string()};
+  const std::vector<std::string> sweep = {"sweep", in};
+  auto with = [](std::vector<std::string> base, std::vector<std::string> more) {
+    base.insert(base.end(), more.begin(), more.end());
+    return base;
+  };
+  std::vector<Case> cases;
+  for (const auto& base : {clean, batch, sweep}) {
+    cases.push_back(
+        {with(base, {"--shell-mm", "0"}), "--shell-mm", "positive number of millimetres"});
+    cases.push_back({with(base, {"--rate", "-30"}), "--rate", "positive number of Hz"});
+    cases.push_back({with(base, {"--joint-error", "foot=-1"}), "--joint-error", "millimetres"});
+  }
+  for (const auto& base : {clean, batch})
+    for (const char* v : {"-1", "0", "abc", "nan", "1e999", "0.1mm"})
+      cases.push_back({with(base, {"--max-error-mm", v}), "--max-error-mm",
+                       "must be a positive number of millimetres"});
+  cases.push_back({with(diff, {"--shell-mm", "-2"}), "--shell-mm", "millimetres"});
+  cases.push_back({with(diff, {"--rate", "fast"}), "--rate", "Hz"});
+  cases.push_back({with(diff, {"--grid-hz", "-1"}), "--grid-hz", "positive number of Hz"});
+  cases.push_back({with(diff, {"--top", "1.5"}), "--top", "whole number of joints"});
+  cases.push_back({with(diff, {"--top", "-1"}), "--top", "whole number of joints"});
+  cases.push_back({with(batch, {"--jobs", "two"}), "--jobs", "whole number of files"});
+  cases.push_back(
+      {with(sweep, {"--errors", "0.1,-1"}), "--errors", "positive numbers of millimetres"});
+  cases.push_back({with(sweep, {"--errors", "0.1,,1"}), "--errors", "millimetres"});
+  cases.push_back({with(sweep, {"--max-error-mm", "0.1"}), "--max-error-mm", ""});  // not a flag
+  for (const Case& c : cases) {
+    const auto r = run_cli(c.args);
+    std::string joined;
+    for (const auto& a : c.args) joined += a + " ";
+    EXPECT_EQ(r.exit_code, 2) << joined << "\n" << r.err;
+    const std::string first = r.err.substr(0, r.err.find('\n'));
+    EXPECT_LT(first.size(), 120u) << joined << "\n" << first;
+    EXPECT_TRUE(contains(first, c.flag)) << joined << "\n" << first;
+    EXPECT_TRUE(contains(first, c.words)) << joined << "\n" << first;
+    EXPECT_FALSE(fs::exists(out)) << joined;
+  }
+}
+
 TEST(Cli, OutputEqualToInputIsRefusedAndTheInputIsUnchanged) {
   test::TempDir dir;
   fs::create_directory(dir / "sub");

@@ -1,35 +1,18 @@
 #include "clean_flags.hpp"
 
-#include <cmath>
-#include <cstdlib>
-
+#include "flag_checks.hpp"
 #include "rotclean/error.hpp"
 
 namespace rotclean::cli {
 
 std::optional<double> parse_rate(const std::string& text) {
   if (text == "source") return std::nullopt;
-  char* end = nullptr;
-  const double hz = std::strtod(text.c_str(), &end);
-  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(hz) || hz <= 0.0)
-    throw UsageError("--rate takes a positive number of Hz or 'source', not '" + text + "'");
-  return hz;
+  return parse_positive(text, "Hz or 'source'");
 }
 
-CLI::Validator rate_validator() {
-  return CLI::Validator(
-      [](std::string& value) -> std::string {
-        try {
-          parse_rate(value);
-        } catch (const UsageError& e) {
-          return e.what();
-        }
-        return {};
-      },
-      "HZ|source");
-}
+CLI::Validator rate_validator() { return validator_from(parse_rate); }
 
-void add_clean_flags(CLI::App* cmd, CleanFlags& flags) {
+void add_clean_flags(CLI::App* cmd, CleanFlags& flags, bool with_budget) {
   cmd->add_option("--rate", flags.rate,
                   "Resample LINEAR and CUBICSPLINE rotation tracks at HZ keys per second, or "
                   "keep the source key times ('source')")
@@ -47,27 +30,19 @@ void add_clean_flags(CLI::App* cmd, CleanFlags& flags) {
   cmd->add_option("--shell-mm", flags.shell_mm,
                   "Virtual vertex distance for the object-space error, in millimetres")
       ->default_str("30")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number("millimetres"));
 
-  cmd->add_option("--max-error-mm", flags.max_error_mm,
-                  "Error budget: no node's virtual vertices move more than this many "
-                  "millimetres from the source, in model space, anywhere in the animation")
-      ->default_str("0.1")
-      ->check(CLI::PositiveNumber);
+  if (with_budget)
+    cmd->add_option("--max-error-mm", flags.max_error_mm,
+                    "Error budget: no node's virtual vertices move more than this many "
+                    "millimetres from the source, in model space, anywhere in the animation")
+        ->default_str("0.1")
+        ->check(positive_number("millimetres"));
   cmd->add_option("--joint-error", flags.joint_error,
                   "NAME=MM: a budget for one node (e.g. a foot that touches the ground); a "
                   "tighter node tightens its ancestors. Repeatable")
       ->type_name("NAME=MM")
-      ->check(CLI::Validator(
-          [](std::string& value) -> std::string {
-            try {
-              parse_joint_error(value);
-            } catch (const UsageError& e) {
-              return e.what();
-            }
-            return {};
-          },
-          "NAME=MM"));
+      ->check(validator_from(parse_joint_error));
   cmd->add_option("--player", flags.player,
                   "Playback the budget must hold for: slerp (glTF players), nlerp (many game "
                   "runtimes) or both")
@@ -90,15 +65,13 @@ void add_clean_flags(CLI::App* cmd, CleanFlags& flags) {
 
 std::pair<std::string, double> parse_joint_error(const std::string& text) {
   const std::size_t eq = text.rfind('=');
-  if (eq == std::string::npos || eq == 0)
-    throw UsageError("--joint-error takes NAME=MM, not '" + text + "'");
-  const std::string mm = text.substr(eq + 1);
-  char* end = nullptr;
-  const double v = std::strtod(mm.c_str(), &end);
-  if (mm.empty() || end != mm.c_str() + mm.size() || !std::isfinite(v) || v <= 0.0)
-    throw UsageError("--joint-error " + text.substr(0, eq) +
-                     " wants a positive number of millimetres after '=', not '" + mm + "'");
-  return {text.substr(0, eq), v};
+  try {
+    if (eq != std::string::npos && eq > 0)
+      return {text.substr(0, eq), parse_positive(text.substr(eq + 1), "millimetres")};
+  } catch (const UsageError&) {
+  }
+  throw UsageError("must be NAME=MM, a node's name and a positive number of millimetres, got '" +
+                   text + "'");
 }
 
 CleanOptions to_clean_options(const CleanFlags& flags) {

@@ -27,7 +27,8 @@ struct CleanFlags {
   bool meshopt = false;
 };
 
-// "source" -> nullopt; a positive finite number of Hz -> that number; else UsageError.
+// "source" -> nullopt; a positive finite number of Hz -> that number; else UsageError (in words,
+// without the flag's name: CLI11 puts it in front).
 std::optional<double> parse_rate(const std::string& text);
 
 // "NAME=MM" (the name may itself hold '=': the last one splits) -> (NAME, MM); else UsageError.
@@ -38,7 +39,8 @@ CLI::Validator rate_validator();
 
 // --rate, --interp, --strict, --shell-mm and the compression flags (--max-error-mm,
 // --joint-error, --player, --quantize, --no-reduce, --drop-rest, --shared-times, --meshopt).
-void add_clean_flags(CLI::App* cmd, CleanFlags& flags);
+// Without with_budget, --max-error-mm is left out (sweep sets the budget itself).
+void add_clean_flags(CLI::App* cmd, CleanFlags& flags, bool with_budget = true);
 
 // The CleanOptions those flags describe (other fields keep their defaults).
 CleanOptions to_clean_options(const CleanFlags& flags);

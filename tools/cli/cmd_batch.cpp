@@ -12,6 +12,7 @@
 
 #include "clean_flags.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "rotclean/batch.hpp"
 #include "rotclean/error.hpp"
 
@@ -133,7 +134,7 @@ CLI::App* add_batch_command(CLI::App& app, Handler& handler) {
   cmd->add_option("-j,--jobs", args->jobs,
                   "Files cleaned at once (0: one per core this process may use)")
       ->default_str("0")
-      ->check(CLI::NonNegativeNumber);
+      ->check(count("files at once", "one per core"));
   cmd->add_flag("--skip-unchanged", args->skip_unchanged,
                 "Skip files whose output was made from the same input bytes, options and "
                 "version (recorded in OUTPUT.rotclean.json beside each output)");

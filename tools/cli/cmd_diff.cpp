@@ -11,6 +11,7 @@
 #include "clean_flags.hpp"
 #include "cli_util.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "rotclean/diff.hpp"
 #include "rotclean/diff_svg.hpp"
 #include "rotclean/error.hpp"
@@ -100,16 +101,7 @@ CLI::App* add_diff_command(CLI::App& app, Handler& handler) {
                                 "step, squad (Shoemake's spherical cubic)")
                     ->default_str("slerp,nlerp")
                     ->type_name("LIST")
-                    ->check(CLI::Validator(
-                        [](std::string& value) -> std::string {
-                          try {
-                            parse_diff_modes(value);
-                          } catch (const UsageError& e) {
-                            return e.what();
-                          }
-                          return {};
-                        },
-                        "LIST"));
+                    ->check(validator_from(parse_diff_modes));
   auto* rate = cmd->add_option("--rate", args->rate,
                                "Resample A with each mode at HZ keys per second (as clean "
                                "--rate) and play the result as glTF would (STEP for step); "
@@ -120,14 +112,14 @@ CLI::App* add_diff_command(CLI::App& app, Handler& handler) {
   cmd->add_option("--grid-hz", args->grid_hz,
                   "Also measure on a uniform grid at HZ (e.g. 1000), beside every key and the "
                   "points between keys")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number("Hz", "off"));
   cmd->add_option("--shell-mm", args->shell_mm,
                   "Virtual vertex distance for the object-space error, in millimetres")
       ->default_str("30")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number("millimetres"));
   cmd->add_option("--top", args->top, "Joints in the table (worst first)")
       ->default_str("10")
-      ->check(CLI::NonNegativeNumber);
+      ->check(count("joints", "no joint rows"));
   cmd->add_option("--json", args->json,
                   "Write every figure, per animation, channel and mode, as JSON")
       ->type_name("FILE.json");

@@ -13,5 +13,6 @@ CLI::App* add_clean_command(CLI::App& app, Handler& handler);
 CLI::App* add_info_command(CLI::App& app, Handler& handler);
 CLI::App* add_diff_command(CLI::App& app, Handler& handler);
 CLI::App* add_batch_command(CLI::App& app, Handler& handler);
+CLI::App* add_sweep_command(CLI::App& app, Handler& handler);
 
 }  // namespace rotclean::cli

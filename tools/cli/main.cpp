@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   rotclean::cli::add_info_command(app, handler);
   rotclean::cli::add_diff_command(app, handler);
   rotclean::cli::add_batch_command(app, handler);
+  rotclean::cli::add_sweep_command(app, handler);
 
   try {
     app.parse(argc, argv);
