@@ -5,6 +5,7 @@
 // reports the largest local rotation angle (degrees) between matching nodes.
 //
 // usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM] [--normalize-original]
+//                         [--pair-by-name]
 // Times: a uniform grid at --rate (1 kHz default) plus every key time of both clips.
 // --normalize-original: normalize the ORIGINAL's quaternions after the mixer sets them (the
 // source as the spec means it: unit rotations). The MODIFIED file is always played exactly as
@@ -14,6 +15,9 @@
 // Prints one JSON object: {"animations": [{name, index, duration, max_object_mm, max_angle_deg,
 // worst_node, worst_time}], "max_object_mm", "max_angle_deg"}. Nodes are matched by scene
 // traversal order (worst_node is that order), animations by name (else index).
+// --pair-by-name: pair nodes by name instead (a name unique in both scenes), for a MODIFIED file
+// whose tool added, dropped or reordered nodes (gltfpack does); the output then also lists
+// "unpaired": the names of ORIGINAL's nodes with no partner (unnamed objects are not listed).
 // Exit 2 on usage or load errors.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
@@ -33,14 +37,16 @@ const files = [];
 let rate = 1000;
 let shellMm = 30;
 let normalizeOriginal = false;
+let pairByName = false;
 for (let i = 0; i < args.length; ++i) {
   if (args[i] === '--rate') rate = Number(args[++i]);
   else if (args[i] === '--shell-mm') shellMm = Number(args[++i]);
   else if (args[i] === '--normalize-original') normalizeOriginal = true;
+  else if (args[i] === '--pair-by-name') pairByName = true;
   else files.push(args[i]);
 }
 if (files.length !== 2 || !(rate > 0) || !(shellMm > 0)) {
-  console.error('usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM] [--normalize-original]');
+  console.error('usage: node compare.mjs ORIGINAL MODIFIED [--rate HZ] [--shell-mm MM] [--normalize-original] [--pair-by-name]');
   process.exit(2);
 }
 
@@ -105,10 +111,30 @@ const [a, b] = await Promise.all(files.map((f) => load(f).catch((e) => {
   console.error(`${f}: ${e.message || e}`);
   process.exit(2);
 })));
+// By name: A's index -> B's object with the same name, each name unique in both scenes.
+function pairedByName(mapA, mapB) {
+  const count = (m) => {
+    const c = new Map();
+    for (const o of m.values()) if (o.name) c.set(o.name, (c.get(o.name) ?? 0) + 1);
+    return c;
+  };
+  const ca = count(mapA), cb = count(mapB);
+  const byName = new Map([...mapB.values()].filter((o) => cb.get(o.name) === 1).map((o) => [o.name, o]));
+  const paired = new Map(), unpaired = [];
+  for (const [index, o] of mapA) {
+    if (!o.name) continue;
+    if (ca.get(o.name) === 1 && byName.has(o.name)) paired.set(index, byName.get(o.name));
+    else unpaired.push(o.name);
+  }
+  return { paired, unpaired };
+}
+
 const nodesA = nodeMap(a);
-const nodesB = nodeMap(b);
+const byName = pairByName ? pairedByName(nodesA, nodeMap(b)) : null;
+const nodesB = byName ? byName.paired : nodeMap(b);
 const shell = shellMm / 1000;
 const result = { animations: [], max_object_mm: 0, max_angle_deg: 0 };
+if (byName) result.unpaired = byName.unpaired;
 const axes = [];
 for (const s of [1, -1]) for (let k = 0; k < 3; ++k) { const v = [0, 0, 0]; v[k] = s; axes.push(v); }
 const pa = new THREE.Vector3(), pb = new THREE.Vector3(), col = new THREE.Vector3();
