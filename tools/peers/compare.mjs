@@ -13,23 +13,24 @@
 // with a note. A run that fails shows as "failed" with the first line of its error.
 //
 // usage: node tools/peers/compare.mjs [--keep DIR] [--json FILE] [RIG.glb|RIG.gltf ...]
+//        node tools/peers/compare.mjs --rd [...]: the rate-distortion mode (rate_distortion.mjs)
 //   env ROTCLEAN: the rotclean binary (default: build/rotclean under the repo root)
 //   --keep DIR: write the outputs there (default: a temp folder, removed at the end)
 //   --json FILE: also write every figure as JSON
 // Without rigs: every testdata/*/*.glb|gltf that has a rotation channel.
-import { spawnSync } from 'node:child_process';
-import { copyFileSync, existsSync, mkdirSync, mkdtempSync, readdirSync, rmSync, writeFileSync, readFileSync, statSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, rmSync, writeFileSync, readFileSync } from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { fileURLToPath } from 'node:url';
 import { readGltfJson, rotationData } from './rotation_data.mjs';
-
-const here = path.dirname(fileURLToPath(import.meta.url));
-const repo = path.resolve(here, '..', '..');
-const TIMEOUT_MS = 15 * 60 * 1000;
+import { findTool, firstLine as firstLineIn, nameCounts, namedInput as namedInputIn, repo, rigName, run, testdataRigs } from './peers_common.mjs';
 
 // ---- arguments --------------------------------------------------------------------------------
 const argv = process.argv.slice(2);
+if (argv.includes('--rd')) {
+  // The rate-distortion mode (issue #11, section 3): see rate_distortion.mjs.
+  const { main } = await import('./rate_distortion.mjs');
+  process.exit(await main(argv.filter((a) => a !== '--rd')));
+}
 let keepDir = null, jsonOut = null;
 const rigArgs = [];
 for (let i = 0; i < argv.length; ++i) {
@@ -48,27 +49,7 @@ for (let i = 0; i < argv.length; ++i) {
 const work = keepDir ? (mkdirSync(keepDir, { recursive: true }), path.resolve(keepDir)) : mkdtempSync(path.join(os.tmpdir(), 'rotclean-peers-'));
 
 // ---- tools ------------------------------------------------------------------------------------
-function run(cmd, args, opts = {}) {
-  const r = spawnSync(cmd, args, { encoding: 'utf8', timeout: TIMEOUT_MS, maxBuffer: 64 << 20, ...opts });
-  const err = r.error ? r.error.message : '';
-  return { ok: !r.error && r.status === 0, status: r.status, stdout: r.stdout ?? '', stderr: (r.stderr ?? '') + err };
-}
-
-// The first line that says something (skips blank lines and bare usage banners).
-function firstLine(text) {
-  // Temp paths say nothing the row does not: keep the file names.
-  text = text.split(work + path.sep).join('');
-  const lines = text.split('\n').map((l) => l.trim()).filter(Boolean);
-  return lines.find((l) => /error|fail|unknown|invalid|cannot|not /i.test(l)) ?? lines[0] ?? '(no message)';
-}
-
-function findTool(name) {
-  const local = path.join(here, 'node_modules', '.bin', name);
-  if (existsSync(local)) return local;
-  const which = run('sh', ['-c', `command -v ${name}`]);
-  return which.ok ? which.stdout.trim() : null;
-}
-
+const firstLine = (text) => firstLineIn(text, work);
 const rotclean = path.resolve(repo, process.env.ROTCLEAN || 'build/rotclean');
 const gltfpack = findTool('gltfpack');
 const gltfTransform = findTool('gltf-transform');
@@ -113,11 +94,6 @@ const hintFor = (id) => MISSING_HINT[id.startsWith('gltfpack') ? 'gltfpack' : id
 // rotation tracks under A's hierarchy. A figure is only right when every rotation-animated node
 // of A meets the same node in B: a pairing by index is trusted only when both nodes carry the
 // same name (or both none) and B's rotation channels all find a partner.
-function nameCounts(nodes) {
-  const c = new Map();
-  for (const n of nodes) if (n.name) c.set(n.name, (c.get(n.name) ?? 0) + 1);
-  return c;
-}
 function pairNodes(a, b) {
   const an = a.nodes ?? [], bn = b.nodes ?? [];
   const ca = nameCounts(an), cb = nameCounts(bn);
@@ -201,73 +177,7 @@ function cleanReport(file) {
 }
 
 // ---- rigs -------------------------------------------------------------------------------------
-// diff pairs nodes by name and falls back to the index, and the peers add, drop and reorder
-// nodes: an unnamed node would meet the wrong partner. When some node of a rig has no name or a
-// name another node shares, every tool runs on a copy whose nodes all carry a unique name (the
-// others keep theirs; nothing else changes), and diff compares against that copy.
-function uniqueNames(json) {
-  const counts = nameCounts(json.nodes ?? []);
-  const taken = new Set(counts.keys());
-  let changed = 0;
-  (json.nodes ?? []).forEach((n, i) => {
-    if (n.name && counts.get(n.name) === 1) return;
-    let name = `${n.name || 'node'}_${i}`;
-    while (taken.has(name)) name += '_';
-    taken.add(name);
-    n.name = name;
-    changed += 1;
-  });
-  return changed;
-}
-
-function writeGlbWithJson(src, dst, json) {
-  const bytes = readFileSync(src);
-  const oldLength = bytes.readUInt32LE(12);
-  let text = Buffer.from(JSON.stringify(json), 'utf8');
-  const padded = Buffer.alloc((text.length + 3) & ~3, 0x20);
-  text.copy(padded);
-  const rest = bytes.subarray(20 + oldLength);  // the BIN chunk (header included), if any
-  const header = Buffer.alloc(20);
-  header.writeUInt32LE(0x46546c67, 0);
-  header.writeUInt32LE(2, 4);
-  header.writeUInt32LE(20 + padded.length + rest.length, 8);
-  header.writeUInt32LE(padded.length, 12);
-  header.writeUInt32LE(0x4e4f534a, 16);
-  writeFileSync(dst, Buffer.concat([header, padded, rest]));
-}
-
-// The file the tools run on: the rig itself, or a named copy (.gltf: beside copies of the files
-// of its folder, so relative URIs still resolve).
-function namedInput(rig, json, name) {
-  const copy = structuredClone(json);
-  const renamed = uniqueNames(copy);
-  if (renamed === 0) return { input: rig, renamed };
-  const dir = path.join(work, `${name}.named`);
-  mkdirSync(dir, { recursive: true });
-  const dst = path.join(dir, path.basename(rig));
-  if (/\.glb$/i.test(rig)) writeGlbWithJson(rig, dst, copy);
-  else {
-    for (const f of readdirSync(path.dirname(rig))) {
-      const from = path.join(path.dirname(rig), f);
-      if (f !== path.basename(rig) && statSync(from).isFile()) copyFileSync(from, path.join(dir, f));
-    }
-    writeFileSync(dst, JSON.stringify(copy));
-  }
-  return { input: dst, json: copy, renamed };
-}
-
-function defaultRigs() {
-  const root = path.join(repo, 'testdata');
-  const rigs = [];
-  for (const d of readdirSync(root).sort()) {
-    const dir = path.join(root, d);
-    if (!statSync(dir).isDirectory()) continue;
-    for (const f of readdirSync(dir).sort()) if (/\.(glb|gltf)$/i.test(f)) rigs.push(path.join(dir, f));
-  }
-  return rigs;
-}
-
-const rigs = rigArgs.length ? rigArgs.map((r) => path.resolve(r)) : defaultRigs();
+const rigs = rigArgs.length ? rigArgs.map((r) => path.resolve(r)) : testdataRigs();
 const results = [];
 const skipped = [];
 const usedNames = new Set();
@@ -283,14 +193,10 @@ for (const rig of rigs) {
   const orig = rotationData(origJson);
   // The rig's name: its file's, or its folder's when that differs (testdata/Fox-meshopt/Fox.glb),
   // made unique so that outputs never collide.
-  const base = path.basename(rig).replace(/\.(glb|gltf)$/i, '');
-  const folder = path.basename(path.dirname(rig));
-  let name = folder.startsWith(base) && folder !== base ? folder : base;
-  while (usedNames.has(name)) name += '_';
-  usedNames.add(name);
+  const name = rigName(rig, usedNames);
   if (orig.animations === 0) { skipped.push(`${name}: no animation`); continue; }
   if (orig.rotation_channels === 0) { skipped.push(`${name}: no rotation channel`); continue; }
-  const named = namedInput(rig, origJson, name);
+  const named = namedInputIn(rig, origJson, name, work);
   const input = named.input, inputJson = named.json ?? origJson;
   const rigResult = { rig: path.relative(repo, rig), name, original: orig, renamed_nodes: named.renamed, rows: [] };
   for (const v of VARIANTS) {
