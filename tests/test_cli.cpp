@@ -141,6 +141,7 @@ TEST(Cli, NumericFlagsSayWhatTheyWantInWords) {
   cases.push_back({with(diff, {"--top", "1.5"}), "--top", "whole number of joints"});
   cases.push_back({with(diff, {"--top", "-1"}), "--top", "whole number of joints"});
   cases.push_back({with(batch, {"--jobs", "two"}), "--jobs", "whole number of files"});
+  cases.push_back({with(batch, {"--shard", "0/4"}), "--shard", "K/N with 1 <= K <= N"});
   cases.push_back(
       {with(sweep, {"--errors", "0.1,-1"}), "--errors", "positive numbers of millimetres"});
   cases.push_back({with(sweep, {"--errors", "0.1,,1"}), "--errors", "millimetres"});
