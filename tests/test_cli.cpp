@@ -140,6 +140,8 @@ TEST(Cli, NumericFlagsSayWhatTheyWantInWords) {
   cases.push_back({with(diff, {"--grid-hz", "-1"}), "--grid-hz", "positive number of Hz"});
   cases.push_back({with(diff, {"--top", "1.5"}), "--top", "whole number of joints"});
   cases.push_back({with(diff, {"--top", "-1"}), "--top", "whole number of joints"});
+  cases.push_back({with(clean, {"--joint-error", std::string(300, 'x') + "=-1"}), "--joint-error",
+                   "millimetres"});  // a long value is cut, the line stays short
   cases.push_back({with(batch, {"--jobs", "two"}), "--jobs", "whole number of files"});
   cases.push_back({with(batch, {"--shard", "0/4"}), "--shard", "K/N with 1 <= K <= N"});
   cases.push_back(

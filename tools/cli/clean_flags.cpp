@@ -70,8 +70,8 @@ std::pair<std::string, double> parse_joint_error(const std::string& text) {
       return {text.substr(0, eq), parse_positive(text.substr(eq + 1), "millimetres")};
   } catch (const UsageError&) {
   }
-  throw UsageError("must be NAME=MM, a node's name and a positive number of millimetres, got '" +
-                   text + "'");
+  throw UsageError("must be NAME=MM, a node's name and a positive number of millimetres" +
+                   got(text));
 }
 
 CleanOptions to_clean_options(const CleanFlags& flags) {

@@ -15,13 +15,12 @@ std::optional<double> finite_number(const std::string& text) {
   return v;
 }
 
-// The received value, quoted and cut short so that a pasted paragraph keeps the line short.
+}  // namespace
+
 std::string got(const std::string& text) {
   const std::size_t max = 24;
   return ", got '" + (text.size() <= max ? text : text.substr(0, max) + "...") + "'";
 }
-
-}  // namespace
 
 double parse_positive(const std::string& text, const std::string& unit) {
   const auto v = finite_number(text);

@@ -13,6 +13,10 @@
 
 namespace rotclean::cli {
 
+// ", got 'TEXT'", the received value cut to 24 characters (a pasted paragraph keeps the message
+// on one short line).
+std::string got(const std::string& text);
+
 // A finite number > 0 ("a positive number of UNIT").
 double parse_positive(const std::string& text, const std::string& unit);
 // A finite number >= 0; `zero_means` says what 0 does ("0 (off) or a positive number of UNIT").
