@@ -32,7 +32,6 @@ namespace {
 
 constexpr double kTarget = 0.95;       // refinement keeps the full pose within 95 % of a bound
 constexpr double kFinalGridHz = 1000;  // the final check also samples on a 1 kHz grid
-constexpr double kMaxFinalSamples = 2e5;
 constexpr int kTightenRounds = 4;
 constexpr int kLoosenRounds = 2;
 constexpr double kHuge = 1e30;
@@ -162,19 +161,7 @@ Candidate compress_linear(const RotationTrack& src, double tol, bool keep_durati
 }
 
 Candidate compress_step(const RotationTrack& src, double tol, const CleanOptions& o) {
-  std::vector<Encoding> order;
-  switch (o.quantize) {
-    case QuantizeMode::Auto:
-    case QuantizeMode::Int8:
-      order = {Encoding::Int8, Encoding::Int16, Encoding::Float};
-      break;
-    case QuantizeMode::Int16:
-      order = {Encoding::Int16, Encoding::Float};
-      break;
-    case QuantizeMode::Float:
-      order = {Encoding::Float};
-      break;
-  }
+  const std::vector<Encoding> order = encodings_to_try(o.quantize);
   std::optional<Candidate> best;
   for (Encoding enc : order) {
     if (best && o.quantize != QuantizeMode::Auto) break;
@@ -585,10 +572,7 @@ std::vector<double> donor_weights(const Compressor& comp, const Pass& pass, std:
 
 }  // namespace
 
-double final_grid_hz(const Animation& anim) {
-  const double duration = double(anim.end) - double(anim.start);
-  return duration * kFinalGridHz <= kMaxFinalSamples ? kFinalGridHz : kMaxFinalSamples / duration;
-}
+double final_grid_hz(const Animation&) { return kFinalGridHz; }
 
 std::string budget_key(const CleanOptions& o) {
   char buf[256];

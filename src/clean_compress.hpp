@@ -46,8 +46,8 @@ struct StoredTrack {
   bool keep = false;
 };
 
-// The uniform grid rate of the final check: 1 kHz, lowered for clips so long that it would
-// exceed 200,000 samples (the dense grid of every key and 4 points between still applies).
+// The uniform grid rate of the final check: 1 kHz whatever the clip's length (the dense grid of
+// every key and 4 points between applies too).
 double final_grid_hz(const Animation& anim);
 
 // The mark compressed tracks carry: every option that decides their keys and storage.

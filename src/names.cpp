@@ -15,6 +15,15 @@ const char* to_string(Interpolation interpolation) {
 
 const char* to_string(Blend blend) { return blend == Blend::Slerp ? "slerp" : "nlerp"; }
 
+const char* to_string(Player player) {
+  switch (player) {
+    case Player::Slerp: return "slerp";
+    case Player::Nlerp: return "nlerp";
+    case Player::Both: return "both";
+  }
+  return "?";
+}
+
 const char* to_string(Encoding encoding) {
   switch (encoding) {
     case Encoding::Float: return "float";

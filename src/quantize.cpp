@@ -124,6 +124,19 @@ struct KeySearch {
 
 }  // namespace
 
+std::vector<Encoding> encodings_to_try(QuantizeMode mode) {
+  switch (mode) {
+    case QuantizeMode::Auto:
+    case QuantizeMode::Int8:
+      return {Encoding::Int8, Encoding::Int16, Encoding::Float};
+    case QuantizeMode::Int16:
+      return {Encoding::Int16, Encoding::Float};
+    case QuantizeMode::Float:
+      break;
+  }
+  return {Encoding::Float};
+}
+
 std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, Encoding encoding,
                                             const QuantizeOptions& options) {
   if (encoding == Encoding::Float) return std::nullopt;
@@ -157,12 +170,9 @@ std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, E
 
 QuantizedTrack choose_encoding(std::span<const glm::quat> values, QuantizeMode mode,
                                const QuantizeOptions& options) {
-  if (mode == QuantizeMode::Auto || mode == QuantizeMode::Int8) {
-    if (auto q = quantize_keys(values, Encoding::Int8, options)) return *q;
-  }
-  if (mode != QuantizeMode::Float) {
-    if (auto q = quantize_keys(values, Encoding::Int16, options)) return *q;
-  }
+  for (Encoding enc : encodings_to_try(mode))
+    if (enc != Encoding::Float)
+      if (auto q = quantize_keys(values, enc, options)) return *q;
   QuantizedTrack out;
   out.encoding = Encoding::Float;
   out.decoded.assign(values.begin(), values.end());
@@ -184,21 +194,7 @@ CompressedTrack compress_track(std::span<const float> times, std::span<const glm
   const double budget = options.reduce.tolerance_rad;
   const Player player = options.reduce.player;
   const int sub = options.reduce.subdivisions;
-  std::vector<Encoding> candidates;
-  switch (options.mode) {
-    case QuantizeMode::Auto:
-      candidates = {Encoding::Int8, Encoding::Int16, Encoding::Float};
-      break;
-    case QuantizeMode::Int8:
-      candidates = {Encoding::Int8, Encoding::Int16, Encoding::Float};
-      break;
-    case QuantizeMode::Int16:
-      candidates = {Encoding::Int16, Encoding::Float};
-      break;
-    case QuantizeMode::Float:
-      candidates = {Encoding::Float};
-      break;
-  }
+  const std::vector<Encoding> candidates = encodings_to_try(options.mode);
   std::optional<CompressedTrack> best;
   for (Encoding enc : candidates) {
     // A forced mode stops at the first encoding that fits; Auto compares them all.

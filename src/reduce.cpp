@@ -13,18 +13,6 @@ namespace rotclean {
 
 using namespace reduce_detail;
 
-const char* to_string(Player player) {
-  switch (player) {
-    case Player::Slerp:
-      return "slerp";
-    case Player::Nlerp:
-      return "nlerp";
-    case Player::Both:
-      return "both";
-  }
-  return "?";
-}
-
 double displacement_for_angle(double angle_rad, double lever) {
   return 2.0 * lever * std::sin(0.5 * std::min(std::abs(angle_rad), kPi));
 }

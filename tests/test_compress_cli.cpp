@@ -182,3 +182,32 @@ TEST(CompressCli, ForcedQuantizationAndNoReduce) {
 
 }  // namespace
 }  // namespace rotclean
+
+namespace rotclean {
+namespace {
+
+// clean --jobs splits one file's tracks and measuring grid over threads: the written file is
+// byte for byte the same for every count (issue 10), on rigs with many tracks and long grids.
+TEST(CompressCli, JobsDoNotChangeTheOutput) {
+  TempDir tmp;
+  for (const char* rig : {"CesiumMan/CesiumMan.glb", "Fox/Fox.glb"}) {
+    std::vector<std::vector<std::uint8_t>> outs;
+    for (const char* jobs : {"1", "2", "3"}) {
+      const fs::path out = tmp / (std::string("j") + jobs + ".glb");
+      const test::RunResult r =
+          run_cli({"clean", testdata(rig).string(), "-o", out.string(), "--jobs", jobs, "--quiet"});
+      ASSERT_EQ(r.exit_code, 0) << rig << ": " << r.err;
+      outs.push_back(test::read_bytes(out));
+    }
+    EXPECT_EQ(outs[0], outs[1]) << rig;
+    EXPECT_EQ(outs[0], outs[2]) << rig;
+  }
+  const test::RunResult bad = run_cli({"clean", testdata("CesiumMan/CesiumMan.glb").string(), "-o",
+                                       (tmp / "x.glb").string(), "--jobs", "-1"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--jobs"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(tmp / "x.glb"));
+}
+
+}  // namespace
+}  // namespace rotclean

@@ -47,6 +47,10 @@ double quantization_error_bound(Encoding encoding);
 enum class QuantizeMode { Auto, Float, Int16, Int8 };
 const char* to_string(QuantizeMode mode);  // "auto", "float", "16", "8"
 
+// The encodings a mode tries, in order: Auto and Int8 from the smallest up, Int16 then Float,
+// Float alone. A forced mode keeps the first that fits; Auto keeps the smallest output.
+std::vector<Encoding> encodings_to_try(QuantizeMode mode);
+
 struct QuantizeOptions {
   double tolerance_rad = 1e-3;       // max angle between a decoded key and its source key
   double length_tolerance = 0.0075;  // |decoded length - 1|, inside the validator's 0.00769

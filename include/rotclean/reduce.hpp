@@ -41,11 +41,9 @@
 #include <span>
 #include <vector>
 
-namespace rotclean {
+#include "rotclean/track.hpp"
 
-// How the reduced keys will be played. Both: the bound holds for slerp and for nlerp playback.
-enum class Player { Slerp, Nlerp, Both };
-const char* to_string(Player player);  // "slerp", "nlerp", "both"
+namespace rotclean {
 
 // Model-space displacement of a point at distance `lever` from a joint when the joint's rotation
 // is off by `angle_rad`: 2 lever sin(angle / 2). And its inverse (clamped to pi when the distance

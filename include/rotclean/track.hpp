@@ -13,6 +13,10 @@ enum class Interpolation { Step, Linear, CubicSpline };
 // How LINEAR rotation keys are blended: glTF players use short-arc slerp; many game runtimes nlerp.
 enum class Blend { Slerp, Nlerp };
 
+// The playback a bound must hold for (--player): Slerp, three.js and the slerp players that
+// renormalize; Nlerp, players that nlerp; Both, all of them (see clean.hpp).
+enum class Player { Slerp, Nlerp, Both };
+
 // How a rotation output accessor is stored (core glTF: float or normalized short / byte).
 enum class Encoding { Float, Int16, Int8 };
 
@@ -37,6 +41,7 @@ struct Vec3Track {
 };
 
 const char* to_string(Interpolation interpolation);  // "STEP", "LINEAR", "CUBICSPLINE"
+const char* to_string(Player player);                // "slerp", "nlerp", "both"
 const char* to_string(Blend blend);                  // "slerp", "nlerp"
 const char* to_string(Encoding encoding);            // "float", "16", "8"
 

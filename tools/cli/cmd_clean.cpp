@@ -11,6 +11,7 @@
 #include "clean_flags.hpp"
 #include "cli_util.hpp"
 #include "commands.hpp"
+#include "flag_checks.hpp"
 #include "rotclean/batch.hpp"
 #include "rotclean/clean.hpp"
 #include "rotclean/error.hpp"
@@ -35,9 +36,6 @@ int run_clean(const CleanArgs& args) {
     out = args.input;
   }
   CleanOptions options = to_clean_options(args.clean);
-  if (args.jobs < 0)
-    throw UsageError("--jobs: must be a positive number of threads, got " +
-                     std::to_string(args.jobs));
   options.jobs = args.jobs > 0 ? args.jobs : available_cores();
   const bool report_to_stdout = args.report == "-";
   if (!args.report.empty() && !report_to_stdout) {
@@ -77,9 +75,10 @@ CLI::App* add_clean_command(CLI::App& app, Handler& handler) {
   cmd->add_flag("-q,--quiet", args->quiet, "Print neither warnings nor the table");
   cmd->add_flag("--in-place", args->in_place, "Allow the output to be the input (atomic rewrite)");
   cmd->add_option("-j,--jobs", args->jobs,
-                  "Threads for this file (default: the cores this process may use); the output "
-                  "is the same for every value")
-      ->type_name("N");
+                  "Threads for this file (0: one per core this process may use); the output is "
+                  "the same for every value")
+      ->default_str("0")
+      ->check(count("threads", "one per core"));
   cmd->callback([&handler, args] { handler = [args] { return run_clean(*args); }; });
   return cmd;
 }
