@@ -193,6 +193,7 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       cr.animation = static_cast<int>(ai);
       cr.channel = rc.channel;
       cr.node = rc.node;
+      cr.pointer = rc.pointer;
       if (rc.node >= 0 && static_cast<std::size_t>(rc.node) < doc.nodes.size()) {
         cr.node_name = doc.nodes[static_cast<std::size_t>(rc.node)].name;
         cr.is_joint = doc.nodes[static_cast<std::size_t>(rc.node)].is_joint;

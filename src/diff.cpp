@@ -440,6 +440,7 @@ ChannelDiff channel_identity(const Document& doc, const Animation& anim, std::si
   ch.node = rc.node;
   ch.node_name = node_label(doc, rc.node);
   ch.is_joint = rc.node >= 0 && rc.node < int(doc.nodes.size()) && doc.nodes[rc.node].is_joint;
+  ch.pointer = rc.pointer;
   ch.interpolation_ref = rc.track.interpolation;
   ch.keys_ref = rc.track.times.size();
   return ch;

@@ -36,6 +36,7 @@ ordered_json channel_json(const ChannelDiff& c) {
   j["node"] = c.node;
   j["node_name"] = c.node_name;
   j["is_joint"] = c.is_joint;
+  j["pointer"] = c.pointer;
   j["interpolation"] = to_string(c.interpolation_ref);
   j["interpolation_candidate"] = to_string(c.interpolation_cand);
   j["keys"] = c.keys_ref;

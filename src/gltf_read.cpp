@@ -16,6 +16,7 @@
 #include "glb.hpp"
 #include "gltf_accessor.hpp"
 #include "gltf_meshopt.hpp"
+#include "gltf_pointer.hpp"
 #include "gltf_uri.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/gltf_io.hpp"
@@ -504,6 +505,20 @@ struct Loader {
     return prims.empty() ? 0 : prims[0].targets.size();
   }
 
+  // The node TRS a path "pointer" target animates (nullopt for other pointers and paths; weights
+  // pointers pass through too).
+  std::optional<detail::NodePointer> node_pointer(const json& target, const std::string& path,
+                                                  const std::string& cctx) const {
+    if (path != "pointer") return std::nullopt;
+    try {
+      std::optional<detail::NodePointer> np = detail::channel_node_pointer(target);
+      if (np && np->path == Path::Weights) return std::nullopt;
+      return np;
+    } catch (const detail::PointerError& e) {
+      fail(cctx + ": " + e.what());
+    }
+  }
+
   void load_animations() {
     const auto& anims = src.model.animations;
     if (anims.size() != array("animations").size()) fail("tinygltf lost animations");
@@ -531,14 +546,20 @@ struct Loader {
         long long sampler_index = -1, target_node = -1;
         if (!get_index(jc, "sampler", sampler_index)) fail(cctx + " has no sampler");
         const bool has_node = get_index(*target, "node", target_node);
-        const std::string target_path = target->contains("path") && (*target)["path"].is_string()
-                                            ? (*target)["path"].get<std::string>()
-                                            : std::string();
+        std::string target_path = target->contains("path") && (*target)["path"].is_string()
+                                      ? (*target)["path"].get<std::string>()
+                                      : std::string();
         if (target_path.empty()) fail(cctx + " has no target path");
         if (sampler_index < 0 || std::size_t(sampler_index) >= anim.samplers.size())
           fail(cctx + " uses sampler " + std::to_string(sampler_index) + ", which does not exist");
-        if (target_path == "pointer" || !has_node) {
-          // KHR_animation_pointer targets and node-less (extension) targets: not ours.
+        // KHR_animation_pointer to a node's translation, rotation or scale: read as that path
+        // (marked, so the writer keeps the pointer and the report shows it). Other pointers and
+        // node-less (extension) targets: not ours, passed through.
+        const std::optional<detail::NodePointer> np = node_pointer(*target, target_path, cctx);
+        if (np) {
+          target_node = np->node;
+          target_path = to_string(np->path);
+        } else if (target_path == "pointer" || !has_node) {
           src.skipped_channel[a][c] = true;
           continue;
         }
@@ -623,6 +644,7 @@ struct Loader {
         info.keys = times.size();
         info.component_type = d.component_type;
         info.normalized = d.normalized;
+        info.pointer = np.has_value();
         out.channels.push_back(info);
 
         if (!any || times.front() < out.start) out.start = times.front();
@@ -639,6 +661,7 @@ struct Loader {
           r.output_accessor = sampler.output;
           r.source_interpolation = interp;
           r.source_keys = times.size();
+          r.pointer = np.has_value();
           r.track.interpolation = interp;
           r.track.times = times;
           const std::size_t value_slot = per_key == 3 ? 1 : 0;
@@ -670,6 +693,7 @@ struct Loader {
           Vec3Channel t;
           t.channel = int(c);
           t.node = ch.target_node;
+          t.pointer = np.has_value();
           t.track.interpolation = interp;
           t.track.times = times;
           const std::size_t value_slot = per_key == 3 ? 1 : 0;

@@ -25,6 +25,7 @@
 #include "accessor.hpp"
 #include "glb.hpp"
 #include "gltf_accessor.hpp"
+#include "gltf_image.hpp"
 #include "gltf_meshopt.hpp"
 #include "gltf_uri.hpp"
 #include "rotclean/error.hpp"
@@ -133,47 +134,10 @@ void for_each_view_ref_of_accessor(json& a, F&& f) {
     f(*v);
 }
 
-std::string mime_for(const std::string& uri) {
-  std::string ext = fs::path(uri_decode(uri)).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".png") return "image/png";
-  if (ext == ".jpg" || ext == ".jpeg") return "image/jpeg";
-  if (ext == ".webp") return "image/webp";
-  if (ext == ".ktx2") return "image/ktx2";
-  if (ext == ".dds") return "image/vnd-ms.dds";
-  if (ext == ".avif") return "image/avif";
-  return {};
-}
-
 std::vector<std::uint8_t> read_file(const fs::path& p, const std::string& out_name) {
   std::ifstream in(p, std::ios::binary);
   if (!in) throw OutputError(out_name + ": cannot read " + p.string() + " to embed it");
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-std::string base64(std::span<const std::uint8_t> in) {
-  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((in.size() + 2) / 3 * 4);
-  std::size_t i = 0;
-  for (; i + 2 < in.size(); i += 3) {
-    std::uint32_t v = std::uint32_t(in[i]) << 16 | std::uint32_t(in[i + 1]) << 8 | in[i + 2];
-    for (int k = 3; k >= 0; --k) out += t[(v >> (6 * k)) & 63];
-  }
-  if (in.size() - i == 1) {
-    std::uint32_t v = std::uint32_t(in[i]) << 16;
-    out += t[(v >> 18) & 63];
-    out += t[(v >> 12) & 63];
-    out += "==";
-  } else if (in.size() - i == 2) {
-    std::uint32_t v = std::uint32_t(in[i]) << 16 | std::uint32_t(in[i + 1]) << 8;
-    out += t[(v >> 18) & 63];
-    out += t[(v >> 12) & 63];
-    out += t[(v >> 6) & 63];
-    out += '=';
-  }
-  return out;
 }
 
 // ---- building the output ------------------------------------------------------------------
@@ -494,26 +458,47 @@ struct Builder {
       *anims = std::move(kept);
   }
 
+  // A .glb holds every image it can in its BIN chunk (external files and data: URIs, which in a
+  // GLB the validator warns about), tagged with the type its bytes are; a .gltf keeps data: URIs
+  // and takes external files along. An image of unknown type stays a file (or URI) as it was.
   void handle_images() {
     json* images = find_path(plan.j, {"images"});
     if (!images || !images->is_array()) return;
     for (json& image : *images) {
       if (!image.is_object() || !image.contains("uri") || !image["uri"].is_string()) continue;
       const std::string uri = image["uri"].get<std::string>();
-      if (is_data_uri(uri)) continue;
-      const fs::path from = src.base_dir / uri_decode(uri);
-      std::string mime = image.value("mimeType", mime_for(uri));
-      if (target == Target::Glb && !mime.empty()) {
-        image["bufferView"] = new_view(read_file(from, out_name));
-        image["mimeType"] = mime;
-        image.erase("uri");
-      } else {
-        plan.copies.push_back({from, uri});
+      const fs::path from = is_data_uri(uri) ? fs::path() : src.base_dir / uri_decode(uri);
+      if (target == Target::Gltf) {
+        if (!is_data_uri(uri)) plan.copies.push_back({from, uri});
+        continue;
       }
+      std::vector<std::uint8_t> bytes;
+      std::string named;  // the type the file name or the data: URI gives
+      if (is_data_uri(uri)) {
+        std::optional<detail::DataUri> d = detail::parse_data_uri(uri);
+        if (!d) continue;  // not base64: left as written
+        bytes = std::move(d->bytes);
+        named = d->mime;
+      } else {
+        bytes = read_file(from, out_name);
+        named = detail::mime_for_uri(uri);
+      }
+      std::string mime = detail::sniff_mime(bytes);
+      if (mime.empty()) mime = image.value("mimeType", named);
+      if (mime.empty() || mime == "application/octet-stream") {
+        if (!is_data_uri(uri)) plan.copies.push_back({from, uri});  // beside the .glb
+        continue;
+      }
+      image["bufferView"] = new_view(std::move(bytes));
+      image["mimeType"] = mime;
+      image.erase("uri");
     }
   }
 
-  void renumber_and_pack() {
+  // Old references outside animations -> new indices. Runs before anything stores a NEW index
+  // outside animations (handle_images): a new view index is not an old one, and remapping it as
+  // one would point an embedded image at whatever old view had that number.
+  void renumber() {
     json& j = plan.j;
     auto remap_acc = [&](json& v) {
       long long i = v.get<long long>();
@@ -540,7 +525,10 @@ struct Builder {
       j.erase("accessors");
     else
       j["accessors"] = std::move(accessors);
+  }
 
+  void pack() {
+    json& j = plan.j;
     // Buffer 0 of the output: kept views copied in (normal mode), or the old buffer 0 grown.
     // Compressed views (EXT_meshopt_compression) keep their compressed bytes in buffer 0 and
     // point their parent range into one fallback buffer without data, as gltfpack -cc does:
@@ -672,7 +660,8 @@ struct Builder {
         if (i < src.placeholder_buffers.size() && src.placeholder_buffers[i])
           b.erase("uri");  // a fallback rotclean never loaded: stays a placeholder
         else if (target == Target::Glb && !uri.empty() && !is_data_uri(uri))
-          b["uri"] = "data:application/octet-stream;base64," + base64(src.model.buffers[i].data);
+          b["uri"] = "data:application/octet-stream;base64," +
+                     detail::base64_encode(src.model.buffers[i].data);
         else if (target == Target::Gltf && !uri.empty() && !is_data_uri(uri))
           plan.copies.push_back({src.base_dir / uri_decode(uri), uri});
         buffers.push_back(std::move(b));
@@ -716,8 +705,9 @@ struct Builder {
     decide_mode();
     mark();
     rebuild_animations();
+    renumber();
     handle_images();
-    renumber_and_pack();
+    pack();
     return std::move(plan);
   }
 };

@@ -100,6 +100,7 @@ KeyRate key_rate(const Animation& anim) {
 
 struct PathSummary {
   std::size_t channels = 0;
+  std::size_t pointer_channels = 0;  // of which animated through KHR_animation_pointer
   std::size_t keys = 0;
   std::set<std::string> interpolations;
   std::set<std::string> component_types;
@@ -120,6 +121,7 @@ AnimationSummary summarize(const Animation& anim) {
   for (const ChannelInfo& c : anim.channels) {
     PathSummary& p = s.paths[c.path];
     p.channels += 1;
+    p.pointer_channels += c.pointer;
     p.keys += c.keys;
     p.interpolations.insert(to_string(c.interpolation));
     p.component_types.insert(component_label(c));
@@ -183,8 +185,12 @@ std::string info_text(const Document& doc) {
       const PathSummary& p = it->second;
       char buf[64];
       std::snprintf(buf, sizeof buf, "    %-12s", to_string(path));
-      s += buf + plural(p.channels, "channel") + ", " + plural(p.keys, "key") + ", " +
-           join(p.interpolations) + ", " + join(p.component_types) + "\n";
+      s += buf + plural(p.channels, "channel") +
+           (p.pointer_channels
+                ? " (" + std::to_string(p.pointer_channels) + " through KHR_animation_pointer)"
+                : std::string()) +
+           ", " + plural(p.keys, "key") + ", " + join(p.interpolations) + ", " +
+           join(p.component_types) + "\n";
     }
     if (!a.rotations.empty())
       s += "    sign flips: " + std::to_string(sum.sign_flips) + " (in " +
@@ -213,6 +219,7 @@ std::string info_json(const Document& doc) {
     nlohmann::json paths = nlohmann::json::object();
     for (const auto& [path, p] : sum.paths)
       paths[to_string(path)] = {{"channels", p.channels},
+                                {"pointer_channels", p.pointer_channels},
                                 {"keys", p.keys},
                                 {"interpolations", p.interpolations},
                                 {"component_types", p.component_types}};
@@ -224,6 +231,7 @@ std::string info_json(const Document& doc) {
                            {"node_name", in_range ? doc.nodes[std::size_t(c.node)].name : ""},
                            {"joint", in_range && doc.nodes[std::size_t(c.node)].is_joint},
                            {"path", to_string(c.path)},
+                           {"pointer", c.pointer},
                            {"interpolation", to_string(c.interpolation)},
                            {"keys", c.keys},
                            {"component_type", component_name(c.component_type)},

@@ -21,6 +21,7 @@ nlohmann::json channel_json(const ChannelReport& c) {
           {"node", c.node},
           {"node_name", c.node_name},
           {"joint", c.is_joint},
+          {"pointer", c.pointer},
           {"interpolation_in", to_string(c.interpolation_in)},
           {"interpolation_out", to_string(c.interpolation_out)},
           {"keys_in", c.keys_in},
@@ -166,9 +167,10 @@ std::string report_table(const CleanReport& r) {
     cells.push_back(head);
     for (std::size_t i = 0; i < shown; ++i) {
       const ChannelReport& c = *rows[i];
-      cells.push_back({std::to_string(c.channel), node_label(c), interp_label(c),
-                       std::to_string(c.keys_in), std::to_string(c.keys_out), storage_label(c),
-                       std::to_string(c.flips_fixed), std::to_string(c.normalized),
+      cells.push_back({std::to_string(c.channel) + (c.pointer ? " ptr" : ""), node_label(c),
+                       interp_label(c), std::to_string(c.keys_in), std::to_string(c.keys_out),
+                       storage_label(c), std::to_string(c.flips_fixed),
+                       std::to_string(c.normalized),
                        std::to_string(c.bytes_in) + ">" + std::to_string(c.bytes_out),
                        format("%.5f", c.max_angle_deg), format("%.4f", c.max_object_mm)});
     }
@@ -186,6 +188,9 @@ std::string report_table(const CleanReport& r) {
     }
     if (rows.size() > shown)
       s += "  ... " + std::to_string(rows.size() - shown) + " more (see --report)\n";
+    if (std::any_of(a.channels.begin(), a.channels.end(),
+                    [](const ChannelReport& c) { return c.pointer; }))
+      s += "  ptr: the channel animates the rotation through KHR_animation_pointer\n";
   }
   const Totals& t = r.totals;
   s +=

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "gltf_canon.hpp"
 #include "test_util.hpp"
 
 extern char** environ;
@@ -265,6 +266,40 @@ TEST(Batch, ShardsPartitionTheListExactly) {
   for (const auto& [rel, line] : by_relative(read_jsonl(t / "s3.jsonl"))) reported.insert(rel);
   EXPECT_EQ(reported, shard3);
   EXPECT_EQ(read_jsonl(t / "s3.jsonl").back()["shard"], "3/3");
+}
+
+// `--format glb|gltf` converts every container (a textured rig as .glb, as .gltf with data: URIs,
+// as .gltf with external files; AnimatedCube's own external textures) keeping every image's bytes
+// and every non-rotation accessor's data, validator-clean.
+TEST(Batch, FormatConvertsEveryContainerKeepingImagesAndData) {
+  TempDir t;
+  std::map<std::string, fs::path> sources;  // input relative path (no extension) -> source rig
+  for (Form form : kForms) {
+    const fs::path in =
+        write_in_form(testdata("CesiumMan/CesiumMan.glb"), form, t / "in" / to_string(form));
+    sources[in.parent_path().filename().string() + "/CesiumMan"] =
+        testdata("CesiumMan/CesiumMan.glb");
+  }
+  fs::create_directories(t / "in" / "cube");
+  for (const char* f : {"AnimatedCube.gltf", "AnimatedCube.bin", "AnimatedCube_BaseColor.png",
+                        "AnimatedCube_MetallicRoughness.png"})
+    fs::copy_file(testdata(std::string("AnimatedCube/") + f), t / "in" / "cube" / f);
+  sources["cube/AnimatedCube"] = testdata("AnimatedCube/AnimatedCube.gltf");
+  for (const std::string format : {"glb", "gltf"}) {
+    SCOPED_TRACE(format);
+    const fs::path out = t / ("out-" + format);
+    auto r = run_cli({"batch", (t / "in").string(), "-o", out.string(), "--format", format, "-q"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    for (const auto& [rel, rig] : sources) {
+      const fs::path file = out / (rel + "." + format);
+      ASSERT_TRUE(fs::exists(file)) << file;
+      EXPECT_EQ(
+          first_difference(canonical(load_independent(rig)), canonical(load_independent(file))), "")
+          << file;
+      const auto v = validate(file);
+      EXPECT_EQ(v.errors, 0) << file << ": " << v.raw;
+    }
+  }
 }
 
 TEST(Batch, UsageErrorsExitTwo) {

@@ -2,7 +2,9 @@
 // through the command line, its output checked by the Khronos validator (every bundled input is
 // validator-clean, so every output must be too), by its own report (--rate source changes
 // playback by at most 0.001 degrees), and by loading it again (translation and scale channels
-// bit-identical to the input's).
+// bit-identical to the input's). Every container converts into every other through the command
+// line (.glb, .gltf with data: URIs, .gltf with external files -> .glb, .gltf), each output
+// validator-clean, with every image's bytes and every non-rotation accessor's data kept.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,6 +12,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "gltf_canon.hpp"
 #include "rotclean/gltf_io.hpp"
 #include "rotclean/metric.hpp"
 #include "rotclean/quat.hpp"
@@ -191,6 +194,52 @@ TEST_P(Rig, DefaultCompressionHoldsTheBudgetAsWritten) {
   EXPECT_LE(worst, 0.1) << "measured from the written file";
   EXPECT_NEAR(worst, t["max_object_mm"].get<double>(), 1e-3 + 0.02 * worst)
       << "the report states what the file does";
+}
+
+// Runs the validator once over many files; one parsed JSON line per file, in order.
+std::vector<nlohmann::json> validate_all(const std::vector<fs::path>& files) {
+  std::vector<std::string> argv = {"node", ROTCLEAN_VALIDATOR};
+  for (const fs::path& f : files) argv.push_back(f.string());
+  const auto r = test::run(argv);
+  std::vector<nlohmann::json> out;
+  std::size_t at = 0;
+  for (std::size_t nl; (nl = r.out.find('\n', at)) != std::string::npos; at = nl + 1)
+    out.push_back(nlohmann::json::parse(r.out.substr(at, nl - at), nullptr, false));
+  EXPECT_EQ(out.size(), files.size()) << r.err;
+  return out;
+}
+
+TEST_P(Rig, EveryContainerConvertsIntoEveryOtherKeepingImagesAndData) {
+  const nlohmann::json source = test::canonical(test::load_independent(input_));
+  std::vector<fs::path> ins, outs;
+  for (test::Form form : test::kForms) {
+    const std::string f = test::to_string(form);
+    ins.push_back(test::write_in_form(input_, form, dir_ / ("in-" + f)));
+    for (const char* ext : {".glb", ".gltf"}) {
+      // The default, and no reduction with float keys, each into both containers.
+      const bool plain = (outs.size() / 2 + outs.size()) % 2 == 1;
+      const fs::path out = dir_ / ("out-" + f + ext) / (std::string("o") + ext);
+      fs::create_directories(out.parent_path());
+      std::vector<std::string> args = {"clean", ins.back().string(), "-o", out.string(), "-q"};
+      if (plain) args.insert(args.end(), {"--no-reduce", "--quantize", "float"});
+      const auto r = test::run_cli(args);
+      ASSERT_EQ(r.exit_code, 0) << f << " -> " << ext << ": " << r.err;
+      EXPECT_EQ(test::first_difference(source, test::canonical(test::load_independent(out))), "")
+          << f << " -> " << ext;
+      outs.push_back(out);
+    }
+  }
+  std::vector<fs::path> all = ins;
+  all.insert(all.end(), outs.begin(), outs.end());
+  const auto v = validate_all(all);
+  ASSERT_EQ(v.size(), all.size());
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    EXPECT_EQ(v[i].value("errors", -1), 0) << all[i] << ": " << v[i].dump();
+    // An output warns of nothing its input did not (IMAGE_UNRECOGNIZED_FORMAT was a warning).
+    const std::size_t from = i < ins.size() ? i : (i - ins.size()) / 2;
+    EXPECT_LE(v[i].value("warnings", -1), v[from].value("warnings", -1))
+        << all[i] << ": " << v[i].dump();
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Bundled, Rig, ::testing::ValuesIn(bundled_rigs()),

@@ -408,7 +408,8 @@ TEST(GltfWrite, UnknownJsonIsPreserved) {
 TEST(GltfWrite, SkippedChannelsAreKeptWithTheirData) {
   TempDir dir;
   Built b = build(every_form(false));
-  // A KHR_animation_pointer channel on its own sampler (a copy of sampler 2's accessors).
+  // A KHR_animation_pointer channel to a material's colour (not a node's rotation, which would be
+  // read as a rotation track) on its own sampler (a copy of sampler 2's VEC4 accessors).
   json& anim = b.json["animations"][0];
   json sampler = anim["samplers"][2];
   anim["samplers"].push_back(sampler);
@@ -416,7 +417,10 @@ TEST(GltfWrite, SkippedChannelsAreKeptWithTheirData) {
       {{"sampler", anim["samplers"].size() - 1},
        {"target",
         {{"path", "pointer"},
-         {"extensions", {{"KHR_animation_pointer", {{"pointer", "/nodes/2/rotation"}}}}}}}});
+         {"extensions",
+          {{"KHR_animation_pointer",
+            {{"pointer", "/materials/0/pbrMetallicRoughness/baseColorFactor"}}}}}}}});
+  b.json["materials"] = {{{"pbrMetallicRoughness", {{"baseColorFactor", {1, 1, 1, 1}}}}}};
   b.json["extensionsUsed"] = {"KHR_animation_pointer"};
   Document doc = load(save(b, dir / "in.glb"));
   ASSERT_EQ(doc.animations[0].channels.size(), 5u);  // the pointer channel is not ours

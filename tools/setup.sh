@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Installs everything rotclean needs to build and test on a fresh Debian machine:
-# the C++ libraries and compilers (Debian packages; clang and its runtime for the fuzzer) and the
+# the C++ libraries and compilers (Debian packages; clang and its runtime for the fuzzer; GNU
+# parallel, which the sharding test runs `batch --shard` through) and the
 # pinned npm tools the tests use as judges (the Khronos glTF validator, three.js).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 pkgs=(cmake g++ pkg-config libtinygltf-dev libglm-dev libeigen3-dev libgtest-dev libgmock-dev
-      libbenchmark-dev libcli11-dev nlohmann-json3-dev libmeshoptimizer-dev clang libclang-rt-14-dev nodejs npm)
+      libbenchmark-dev libcli11-dev nlohmann-json3-dev libmeshoptimizer-dev clang libclang-rt-14-dev nodejs npm
+      parallel)
 missing=()
 for p in "${pkgs[@]}"; do
   # nodejs builds from other sources (e.g. NodeSource) bundle npm and conflict with Debian's npm.

@@ -49,6 +49,7 @@ struct ChannelReport {
   int node = -1;
   std::string node_name;
   bool is_joint = false;
+  bool pointer = false;  // animated through KHR_animation_pointer (/nodes/<node>/rotation)
   Interpolation interpolation_in = Interpolation::Linear;
   Interpolation interpolation_out = Interpolation::Linear;
   std::size_t keys_in = 0;

@@ -52,6 +52,7 @@ struct ChannelDiff {
   int node = -1;      // reference node
   std::string node_name;
   bool is_joint = false;
+  bool pointer = false;  // the reference animates it through KHR_animation_pointer
   Interpolation interpolation_ref = Interpolation::Linear;
   Interpolation interpolation_cand = Interpolation::Linear;  // how the candidate is played
   std::size_t keys_ref = 0;

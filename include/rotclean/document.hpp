@@ -50,6 +50,10 @@ struct ChannelInfo {
   std::size_t keys = 0;
   int component_type = 0;  // glTF componentType of the output (5126 float, 5122 short, ...)
   bool normalized = false;
+  // The target is a KHR_animation_pointer ("/nodes/<node>/<path>") rather than node + path: the
+  // same property, so `node` and `path` say what it animates (checks for two channels animating
+  // one property cover both spellings); the writer keeps the pointer form.
+  bool pointer = false;
 };
 
 struct RotationChannel {
@@ -60,7 +64,8 @@ struct RotationChannel {
   int output_accessor = -1;
   Interpolation source_interpolation = Interpolation::Linear;
   std::size_t source_keys = 0;
-  RotationTrack track;  // what the writer emits; the loader fills it with the decoded source
+  bool pointer = false;  // animated through KHR_animation_pointer (see ChannelInfo::pointer)
+  RotationTrack track;   // what the writer emits; the loader fills it with the decoded source
   Encoding encoding = Encoding::Float;  // how the writer stores the outputs
   // With WriteOptions::meshopt and encoding Int16: > 0 stores the outputs with
   // EXT_meshopt_compression's QUATERNION filter at this many bits (4..16); track.values are
@@ -77,6 +82,7 @@ struct RotationChannel {
 struct Vec3Channel {
   int channel = -1;
   int node = -1;
+  bool pointer = false;  // animated through KHR_animation_pointer (see ChannelInfo::pointer)
   Vec3Track track;
 };
 
