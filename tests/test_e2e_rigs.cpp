@@ -220,8 +220,11 @@ TEST_P(Rig, EveryContainerConvertsIntoEveryOtherKeepingImagesAndData) {
     const std::string f = test::to_string(form);
     ins.push_back(test::write_in_form(input_, form, dir_ / ("in-" + f)));
     for (const char* ext : {".glb", ".gltf"}) {
-      // The default, and no reduction with float keys, each into both containers.
-      const bool plain = (outs.size() / 2 + outs.size()) % 2 == 1;
+      // The default (the issue's .gltf with external files -> .glb, and one into .gltf), and
+      // otherwise no reduction with float keys (which is quicker).
+      const bool glb = std::string(ext) == ".glb";
+      const bool plain =
+          !(form == test::Form::GltfExternal && glb) && !(form == test::Form::GltfEmbedded && !glb);
       const fs::path out = dir_ / ("out-" + f + ext) / (std::string("o") + ext);
       fs::create_directories(out.parent_path());
       std::vector<std::string> args = {"clean", ins.back().string(), "-o", out.string(), "-q"};

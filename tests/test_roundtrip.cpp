@@ -106,7 +106,12 @@ TEST_P(RoundTrip, EveryContainerConversionKeepsImagesAndData) {
     ASSERT_EQ(first_difference(source, canonical(load_independent(in))), "")
         << "the test's own " << to_string(form) << " copy of " << rig.filename();
     Document doc = load(in);
-    clean_document(doc, CleanOptions{});
+    // Only cleaned (every key kept, float): compression does not touch images or other data,
+    // and the command-line test (test_e2e_rigs.cpp) converts with the default too.
+    CleanOptions options;
+    options.reduce = false;
+    options.quantize = QuantizeMode::Float;
+    clean_document(doc, options);
     for (const char* ext : {".glb", ".gltf"}) {
       const std::string what = rig.filename().string() + " as " + to_string(form) + " -> " + ext;
       const fs::path out =
