@@ -420,7 +420,8 @@ struct Compressor {
     }
     MeasureOptions mo;
     mo.shell_mm = options.shell_mm;
-    mo.subdivisions = std::max(4, options.measure_subdivisions);
+    // Refinement only steers (the final check decides): it measures keys and midpoints.
+    mo.subdivisions = grid_hz > 0.0 ? std::max(4, options.measure_subdivisions) : 1;
     mo.grid_hz = grid_hz;
     mo.angles = grid_hz > 0.0;
     mo.jobs = options.jobs;
