@@ -76,6 +76,16 @@ target_link_libraries(rotclean_cli PRIVATE rotclean CLI11::CLI11 nlohmann_json::
 target_compile_options(rotclean_cli PRIVATE ${ROTCLEAN_WARNINGS})
 target_compile_definitions(rotclean_cli PRIVATE ROTCLEAN_VERSION="${PROJECT_VERSION}")
 
+# Synthetic motion-capture clips (tools/gen): one small library shared by rotclean_gen and the
+# benchmarks, so a benchmark needs no file.
+add_library(rotclean_genclip STATIC tools/gen/gen_clip.cpp)
+target_include_directories(rotclean_genclip PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools/gen)
+target_link_libraries(rotclean_genclip PRIVATE nlohmann_json::nlohmann_json)
+target_compile_options(rotclean_genclip PRIVATE ${ROTCLEAN_WARNINGS})
+add_executable(rotclean_gen tools/gen/main.cpp)
+target_link_libraries(rotclean_gen PRIVATE rotclean rotclean_genclip CLI11::CLI11)
+target_compile_options(rotclean_gen PRIVATE ${ROTCLEAN_WARNINGS})
+
 # Install and export a CMake package: find_package(rotclean) + rotclean::rotclean.
 install(TARGETS rotclean EXPORT rotcleanTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
@@ -95,6 +105,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/rotcleanConfig.cmake
 if(ROTCLEAN_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  add_dependencies(rotclean_tests rotclean_gen)  # test_gen runs it beside the CLI
 endif()
 
 if(ROTCLEAN_BENCH)
@@ -102,7 +113,8 @@ if(ROTCLEAN_BENCH)
   file(GLOB ROTCLEAN_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench/*.cpp)
   if(ROTCLEAN_BENCH_SOURCES)
     add_executable(rotclean_bench ${ROTCLEAN_BENCH_SOURCES})
-    target_link_libraries(rotclean_bench PRIVATE rotclean benchmark::benchmark benchmark::benchmark_main)
+    target_link_libraries(rotclean_bench PRIVATE rotclean rotclean_genclip benchmark::benchmark
+                          benchmark::benchmark_main)
   endif()
 endif()
 
