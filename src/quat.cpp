@@ -1,12 +1,15 @@
-// The quaternion engine (see quat.hpp). Every decision that depends on the sign of a dot
-// product uses its exact sign (products of floats are exact in double; their sum is kept as an
-// error-free expansion), so no rounding can decide which way a key turns. Arithmetic on values is
-// done in double and rounded to float once at the end.
+// The quaternion engine (see quat.hpp): the exact routines. normalize_keys and make_continuous
+// themselves are the fast paths in quat_fast.cpp, which fall back on these. Every decision that
+// depends on the sign of a dot product uses its exact sign (products of floats are exact in double;
+// their sum is kept as an error-free expansion), so no rounding can decide which way a key turns.
+// Arithmetic on values is done in double and rounded to float once at the end.
 #include "rotclean/quat.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include "quat_exact.hpp"
 
 namespace rotclean {
 
@@ -44,11 +47,13 @@ void two_sum(double a, double b, double& s, double& e) {
   e = (a - (s - bv)) + (b - bv);
 }
 
+}  // namespace
+
 // The exact sign (-1, 0, +1) of dot(a, b) for finite float quaternions: each product of two
 // floats is exact in double (48 significant bits, no under- or overflow), and Shewchuk's
 // grow-expansion keeps their sum exact as non-overlapping components whose largest non-zero one
 // carries the sign.
-int exact_dot_sign(const glm::quat& a, const glm::quat& b) {
+int detail::exact_dot_sign(const glm::quat& a, const glm::quat& b) {
   const double p[4] = {double(a.x) * b.x, double(a.y) * b.y, double(a.z) * b.z, double(a.w) * b.w};
   double e[4];
   int n = 0;
@@ -63,6 +68,10 @@ int exact_dot_sign(const glm::quat& a, const glm::quat& b) {
   }
   return 0;
 }
+
+namespace {
+
+using detail::exact_dot_sign;
 
 bool finite(const glm::quat& q) {
   return std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && std::isfinite(q.w);
@@ -151,7 +160,13 @@ bool normalize_exact(glm::quat& q) {
   return true;
 }
 
-NormalizeResult normalize_keys(std::span<glm::quat> keys) {
+bool detail::keep_sign_class(const glm::quat& prev, glm::quat& q, bool negative) {
+  if (in_class(prev, q, negative)) return false;
+  nudge_into_class(prev, q, negative);
+  return true;
+}
+
+NormalizeResult detail::normalize_keys_reference(std::span<glm::quat> keys) {
   NormalizeResult result;
   glm::quat raw_prev{};
   bool prev_ok = false;
@@ -176,18 +191,14 @@ NormalizeResult normalize_keys(std::span<glm::quat> keys) {
     }
     // The 180-degree trap: the source's sign class decides the direction a player turns, so
     // the normalized pair must keep it.
-    if (prev_ok) {
-      const bool negative = exact_dot_sign(raw_prev, raw) < 0;
-      if (!in_class(keys[i - 1], keys[i], negative))
-        nudge_into_class(keys[i - 1], keys[i], negative);
-    }
+    if (prev_ok) keep_sign_class(keys[i - 1], keys[i], exact_dot_sign(raw_prev, raw) < 0);
     raw_prev = raw;
     prev_ok = true;
   }
   return result;
 }
 
-std::size_t make_continuous(std::span<glm::quat> keys) {
+std::size_t detail::make_continuous_reference(std::span<glm::quat> keys) {
   std::size_t flips = 0;
   for (std::size_t i = 1; i < keys.size(); ++i) {
     if (exact_dot_sign(keys[i - 1], keys[i]) < 0) {

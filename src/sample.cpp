@@ -1,5 +1,7 @@
-// Evaluation and resampling of tracks as a glTF player plays them (see sample.hpp). Segment
-// lookup is a binary search; blend weights and Hermite bases are computed in double.
+// Evaluation and resampling of tracks as a glTF player plays them (see sample.hpp). A single
+// sample finds its segment by binary search; resampling walks the segments forward along the
+// grid and blends LINEAR slerp keys with the batched kernel (slerp_batch.hpp: within 1e-6 rad of
+// exact slerp, exact at the keys). Blend weights and Hermite bases are computed in double.
 #include "rotclean/sample.hpp"
 
 #include <algorithm>
@@ -9,6 +11,7 @@
 
 #include "rotclean/error.hpp"
 #include "rotclean/quat.hpp"
+#include "rotclean/slerp_batch.hpp"
 
 namespace rotclean {
 namespace {
@@ -129,12 +132,45 @@ std::vector<float> uniform_grid(float start, float end, double rate_hz) {
   return grid;
 }
 
+namespace {
+
+// `sample` of a LINEAR slerp track at every grid time: each segment's arc is prepared once and
+// the segment found by walking forward (back to the start if the grid ever decreases).
+void resample_linear_slerp(const RotationTrack& track, std::span<const float> grid,
+                           std::vector<glm::quat>& out) {
+  const std::vector<float>& times = track.times;
+  const std::size_t n = times.size();
+  std::size_t k = 0, arc_k = n;
+  SlerpArc arc{};
+  for (float t : grid) {
+    if (!(t > times.front()) || t >= times.back()) {  // clamped, as locate() decides
+      out.push_back(track.values[t >= times.back() ? n - 1 : 0]);
+      continue;
+    }
+    if (t < times[k]) k = 0;
+    while (times[k + 1] <= t) ++k;  // times[k] <= t < times[k + 1], as upper_bound finds
+    if (arc_k != k) {
+      arc = slerp_arc(track.values[k], track.values[k + 1]);
+      arc_k = k;
+    }
+    const double t0 = times[k], t1 = times[k + 1];
+    out.push_back(slerp_eval(arc, static_cast<float>((double(t) - t0) / (t1 - t0))));
+  }
+}
+
+}  // namespace
+
 RotationTrack resample(const RotationTrack& track, std::span<const float> grid, Blend blend) {
   RotationTrack out;
   out.interpolation = Interpolation::Linear;
   out.times.assign(grid.begin(), grid.end());
   out.values.reserve(grid.size());
-  for (float t : grid) out.values.push_back(sample(track, t, blend));
+  const bool batched = track.interpolation == Interpolation::Linear && blend == Blend::Slerp &&
+                       track.times.size() > 1 && track.values.size() >= track.times.size();
+  if (batched)
+    resample_linear_slerp(track, grid, out.values);
+  else
+    for (float t : grid) out.values.push_back(sample(track, t, blend));
   normalize_keys(out.values);
   make_continuous(out.values);
   return out;

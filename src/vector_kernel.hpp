@@ -1,0 +1,15 @@
+// ROTCLEAN_VECTOR_KERNEL marks a loop kernel for GCC's vectorizer on x86-64: an AVX2 clone
+// chosen at load time (target_clones; AVX2 has no FMA, so every clone rounds identically and
+// output bytes do not depend on the CPU), the dynamic cost model (-O2's "very cheap" one skips
+// loops of unknown trip count). A file whose kernels take square roots is also compiled with
+// -fno-math-errno (CMakeLists.txt): the roots are never of negative numbers, and the errno call
+// GCC otherwise keeps blocks vectorization (the optimize attribute cannot turn it off).
+// Elsewhere the macro is empty and the kernels are plain scalar loops with the same results.
+#pragma once
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define ROTCLEAN_VECTOR_KERNEL \
+  __attribute__((target_clones("avx2", "default"), optimize("vect-cost-model=dynamic")))
+#else
+#define ROTCLEAN_VECTOR_KERNEL
+#endif

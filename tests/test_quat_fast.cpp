@@ -1,0 +1,141 @@
+// normalize_keys and make_continuous (fast paths, quat_fast.cpp) against the exact scalar
+// routines they replace (detail::*_reference in quat.cpp): bit-identical keys, the same counts and
+// the same first bad key, on random tracks and on adversarial ones (dot products at or within
+// rounding of zero, non-unit, denormal, huge, zero and non-finite keys), placed across the
+// 256-key block boundaries too.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "quat_exact.hpp"
+#include "rotclean/quat.hpp"
+
+using namespace rotclean;
+
+namespace {
+
+bool same_bits(const std::vector<glm::quat>& a, const std::vector<glm::quat>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(glm::quat)) == 0;
+}
+
+// Runs both engines on copies of `keys` and compares everything they return.
+void expect_same(const std::vector<glm::quat>& keys, const char* what) {
+  std::vector<glm::quat> fast = keys, ref = keys;
+  const NormalizeResult f = normalize_keys(fast), r = detail::normalize_keys_reference(ref);
+  EXPECT_EQ(f.off_unit, r.off_unit) << what;
+  EXPECT_EQ(f.bad_key, r.bad_key) << what;
+  EXPECT_TRUE(same_bits(fast, ref)) << what << ": normalize_keys differs";
+  EXPECT_EQ(make_continuous(fast), detail::make_continuous_reference(ref)) << what;
+  EXPECT_TRUE(same_bits(fast, ref)) << what << ": make_continuous differs";
+  // Continuity alone, on keys that were not normalized first.
+  std::vector<glm::quat> cf = keys, cr = keys;
+  EXPECT_EQ(make_continuous(cf), detail::make_continuous_reference(cr)) << what;
+  EXPECT_TRUE(same_bits(cf, cr)) << what << ": make_continuous (raw) differs";
+}
+
+glm::quat q(float x, float y, float z, float w) { return quat_from_xyzw(x, y, z, w); }
+
+// A key orthogonal to `a` in 4D (a 180-degree rotation away), moved `ulps` ulps along one axis.
+glm::quat near_orthogonal(const glm::quat& a, int ulps, int axis) {
+  glm::quat b = q(-a.y, a.x, -a.w, a.z);  // exactly orthogonal: dot = 0
+  for (int i = 0; i < std::abs(ulps); ++i)
+    b[axis] = std::nextafter(b[axis], ulps > 0 ? 2.0f : -2.0f);
+  return b;
+}
+
+}  // namespace
+
+TEST(QuatFast, RandomTracksMatchTheReferenceBitForBit) {
+  std::mt19937 rng(5);
+  std::normal_distribution<float> n;
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (int track = 0; track < 20; ++track) {
+    std::vector<glm::quat> keys(1000 + 37 * track);
+    glm::quat prev = q(0, 0, 0, 1);
+    for (auto& k : keys) {
+      // A smooth walk with random lengths and sign flips.
+      glm::quat step = q(0.05f * n(rng), 0.05f * n(rng), 0.05f * n(rng), 1.0f);
+      k = prev * step;
+      normalize_exact(k);
+      prev = k;
+      const float len = u(rng) < 0.1f ? 0.5f + 1.5f * u(rng) : 1.0f + 1e-4f * n(rng);
+      k = k * (u(rng) < 0.05f ? -len : len);
+    }
+    expect_same(keys, "random walk");
+  }
+  std::vector<glm::quat> wild(3000);  // unrelated consecutive keys: every dot sign, any angle
+  for (auto& k : wild) k = q(n(rng), n(rng), n(rng), n(rng));
+  expect_same(wild, "random keys");
+}
+
+TEST(QuatFast, AdversarialKeysMatchTheReference) {
+  const float denorm = std::numeric_limits<float>::denorm_min();
+  const float huge = 3e38f;
+  const float inf = std::numeric_limits<float>::infinity();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const glm::quat a = q(0.3f, -0.5f, 0.1f, 0.80622577f);
+  std::vector<glm::quat> keys;
+  std::size_t pairs_near_zero = 0;
+  for (int ulps = -6; ulps <= 6; ++ulps)
+    for (int axis = 0; axis < 4; ++axis) {
+      keys.push_back(a * (ulps % 2 ? 1.7f : 0.9f));
+      keys.push_back(near_orthogonal(a, ulps, axis) * (axis % 2 ? 1e-3f : 1.0f));
+      ++pairs_near_zero;
+    }
+  const std::vector<glm::quat> special = {q(1, 0, 0, 0),
+                                          q(0, 1, 0, 0),  // dot exactly 0
+                                          q(denorm, 0, 0, 0),
+                                          q(0, denorm, denorm, 0),
+                                          q(denorm, -denorm, 0, denorm),
+                                          q(huge, huge, -huge, huge),
+                                          q(-huge, huge, huge, huge),
+                                          q(1e-40f, 2e-41f, 0, -3e-40f),
+                                          q(0, 0, 0, 0),
+                                          q(1, 0, 0, 0),  // a zero key, then a fresh start
+                                          q(inf, 0, 0, 1),
+                                          q(nan, 0, 0, 1),
+                                          q(0, 0, 0, -1),
+                                          q(0.5f, 0.5f, 0.5f, 0.5f),
+                                          q(1.0001f, 0, 0, 0),
+                                          q(0.999f, 0, 0, 0),
+                                          q(1.001f, 0, 0, 0),
+                                          q(0, 0, 0, 1.00100005f),
+                                          q(-1, -1e-7f, 0, 0),
+                                          q(1e-7f, -1, 0, 0),
+                                          q(-1e-8f, 1, 1e-8f, 0)};
+  keys.insert(keys.end(), special.begin(), special.end());
+  expect_same(keys, "adversarial");
+  // The same keys straddling block boundaries (255 | 256, 511 | 512, ...).
+  std::vector<glm::quat> padded(250, a);
+  for (int rep = 0; rep < 4; ++rep) {
+    padded.insert(padded.end(), keys.begin(), keys.end());
+    padded.resize(padded.size() + 256 - (padded.size() % 256) - 3, -a);
+  }
+  expect_same(padded, "adversarial at block boundaries");
+  // Some of these pairs need the reference's nudge: the fast path must have handed them over.
+  std::vector<glm::quat> plain = keys, ref = keys;
+  for (auto& k : plain) normalize_exact(k);
+  detail::normalize_keys_reference(ref);
+  EXPECT_FALSE(same_bits(plain, ref)) << "no adversarial pair needed a nudge: the test is dead";
+  EXPECT_GT(pairs_near_zero, 0u);
+}
+
+TEST(QuatFast, CountsFlipsAndBadKeysAsSpecified) {
+  // Independent of the reference: hand-made facts.
+  std::vector<glm::quat> keys = {q(0, 0, 0, 1), q(0, 0, 0, -1), q(0, 0, 0, 2), q(0, 0, 0, 0),
+                                 q(0, 0, 0, -1)};
+  const NormalizeResult r = normalize_keys(keys);
+  EXPECT_EQ(r.off_unit, 1u);  // the length-2 key
+  ASSERT_TRUE(r.bad_key.has_value());
+  EXPECT_EQ(*r.bad_key, 3u);
+  EXPECT_EQ(keys[2], q(0, 0, 0, 1));
+  // -1 after +1 is negated; +1 then agrees with it; the zero key's dot products are 0, so neither
+  // it nor the -1 after it is negated.
+  EXPECT_EQ(make_continuous(keys), 1u);
+  EXPECT_EQ(keys[1], q(0, 0, 0, 1));
+  EXPECT_EQ(keys[4], q(0, 0, 0, -1));
+}
