@@ -66,7 +66,7 @@ void unit4(const glm::quat& q, double out[4]) {
 SlerpArc slerp_arc(const glm::quat& a, const glm::quat& b) {
   SlerpArc arc;
   arc.a_key = a;
-  arc.b_key = detail::exact_dot_sign(a, b) < 0 ? -b : b;
+  arc.b_key = detail::dot_sign(a, b) < 0 ? -b : b;
   double ub[4];
   unit4(a, arc.a);
   unit4(arc.b_key, ub);
