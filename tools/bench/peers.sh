@@ -30,7 +30,7 @@ while [[ $# -gt 0 ]]; do
     --timeout) timeout_s="$2"; shift ;;
     --build) build="$2"; shift ;;
     --work) work="$2"; shift ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,17p' "$0" | cut -c3-; exit 0 ;;
     *) echo "peers.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
