@@ -1,5 +1,6 @@
-// normalize_keys and make_continuous (see quat.hpp) at memory speed, bit-identical to the exact
-// scalar routines in quat.cpp (detail::*_reference), which they fall back on key by key.
+// normalize_keys and make_continuous (see quat.hpp), bit-identical to the exact scalar routines
+// in quat.cpp (detail::*_reference), which they fall back on key by key where a fast proof does
+// not hold; together about 12x faster than those (0.16 of memcpy's bandwidth: README "Speed").
 //
 // Why the fast path is exact:
 // - Normalizing: for float components the squares and their sum can neither under- nor overflow
@@ -12,11 +13,11 @@
 //   nudged (by up to 256 ulps), the reference's check runs.
 // - Continuity: detail::proven_dot_sign (the double sum of four exact products, with its error
 //   bound) decides where it can; otherwise the exact expansion does.
-// The arithmetic runs over blocks of keys in loops GCC vectorizes (AVX2 clones where the CPU has
-// it: target_clones picks at load time); the decisions are a scalar pass over each block.
+// The arithmetic runs over blocks of 256 keys, component by component, in loops GCC vectorizes
+// (AVX2 clones where the CPU has it: vector_kernel.hpp); a block whose every key is good and every
+// pair proven skips the scalar decisions, others run them key by key.
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 
 #include "quat_exact.hpp"
 #include "rotclean/quat.hpp"
