@@ -134,27 +134,32 @@ std::vector<float> uniform_grid(float start, float end, double rate_hz) {
 
 namespace {
 
-// `sample` of a LINEAR slerp track at every grid time: each segment's arc is prepared once and
-// the segment found by walking forward (back to the start if the grid ever decreases).
+// `sample` of a LINEAR slerp track at every grid time: the segment is found by walking forward
+// (back to the start if the grid ever decreases), and each run of grid times inside one segment
+// is one arc for the batched kernel.
 void resample_linear_slerp(const RotationTrack& track, std::span<const float> grid,
                            std::vector<glm::quat>& out) {
   const std::vector<float>& times = track.times;
   const std::size_t n = times.size();
-  std::size_t k = 0, arc_k = n;
-  SlerpArc arc{};
-  for (float t : grid) {
+  out.resize(grid.size());
+  std::vector<float> fractions;
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < grid.size();) {
+    const float t = grid[i];
     if (!(t > times.front()) || t >= times.back()) {  // clamped, as locate() decides
-      out.push_back(track.values[t >= times.back() ? n - 1 : 0]);
+      out[i++] = track.values[t >= times.back() ? n - 1 : 0];
       continue;
     }
     if (t < times[k]) k = 0;
     while (times[k + 1] <= t) ++k;  // times[k] <= t < times[k + 1], as upper_bound finds
-    if (arc_k != k) {
-      arc = slerp_arc(track.values[k], track.values[k + 1]);
-      arc_k = k;
-    }
     const double t0 = times[k], t1 = times[k + 1];
-    out.push_back(slerp_eval(arc, static_cast<float>((double(t) - t0) / (t1 - t0))));
+    fractions.clear();
+    std::size_t j = i;
+    for (; j < grid.size() && grid[j] >= times[k] && grid[j] < times[k + 1]; ++j)
+      fractions.push_back(static_cast<float>((double(grid[j]) - t0) / (t1 - t0)));
+    slerp_batch(slerp_arc(track.values[k], track.values[k + 1]), fractions,
+                std::span(out).subspan(i, j - i));
+    i = j;
   }
 }
 

@@ -126,8 +126,11 @@ TEST(SlerpBatch, RandomPairsAndSegmentsMatchTheReference) {
     seg.push_back(std::uint32_t(rng() % arcs.size()));
     ts.push_back(u(rng));
   }
-  std::vector<glm::quat> out(ts.size());
+  std::vector<glm::quat> out(ts.size()), one(ts.size());
   slerp_segments(arcs, seg, ts, out);
+  // The vectorized batch (an AVX2 clone where the CPU has one) rounds as the scalar path does.
+  slerp_batch(arcs[0], ts, one);
+  for (std::size_t i = 0; i < ts.size(); ++i) ASSERT_EQ(one[i], slerp_eval(arcs[0], ts[i])) << i;
   double worst = 0;
   for (std::size_t i = 0; i < ts.size(); ++i) {
     worst = std::max(worst, deviation(out[i], reference(keys[seg[i]], keys[seg[i] + 1], ts[i])));

@@ -2,7 +2,8 @@
 // segment (a 120 Hz clip played at ~1 kHz): glm::slerp per sample (the baseline), the engine's
 // exact rotclean::slerp, and the batched kernel (slerp_batch.hpp, arc setup included). `vs_glm`
 // is the speed over glm::slerp on the same samples (issue 10 asks >= 5 for the batched kernel).
-// Resampling rows: rotclean::resample of the clip's tracks to a 1 kHz grid, slerp and nlerp.
+// Resampling rows: rotclean::resample of the clip's tracks to a 1 kHz grid, slerp and nlerp
+// (segment walk, blending, then normalize + continuity of the result).
 #include <benchmark/benchmark.h>
 
 #include <glm/gtc/quaternion.hpp>
@@ -95,19 +96,24 @@ void BM_SlerpBatchOneArc(benchmark::State& state) {
   state.counters["vs_glm"] = glm_time / own;
 }
 
+// `vs_glm`: time per output sample against glm::slerp's per sample (BM_GlmSlerp's workload).
 void resample_run(benchmark::State& state, rotclean::Blend blend) {
   const rotclean::Document& doc = rotclean::bench::clip_document(10);
   const auto& anim = doc.animations.at(0);
   const std::vector<float> grid = rotclean::uniform_grid(anim.start, anim.end, 1000.0);
-  std::size_t samples = 0;
-  for (auto _ : state) {
+  const auto pass = [&] {
     for (const auto& rc : anim.rotations) {
       const rotclean::RotationTrack r = rotclean::resample(rc.track, grid, blend);
       benchmark::DoNotOptimize(r.values.data());
     }
-    samples += grid.size() * anim.rotations.size();
-  }
-  state.SetItemsProcessed(std::int64_t(samples));
+  };
+  Workload& w = const_cast<Workload&>(workload());
+  const double glm_per_sample = best_seconds([&] { glm_pass(w); }, 5) / double(w.out.size());
+  const double per_grid = double(grid.size() * anim.rotations.size());
+  const double own_per_sample = best_seconds(pass, 3) / per_grid;
+  for (auto _ : state) pass();
+  state.SetItemsProcessed(state.iterations() * std::int64_t(per_grid));
+  state.counters["vs_glm"] = glm_per_sample / own_per_sample;
 }
 
 void BM_ResampleSlerp(benchmark::State& s) { resample_run(s, rotclean::Blend::Slerp); }
