@@ -34,6 +34,7 @@ constexpr double kTarget = 0.95;       // refinement keeps the full pose within 
 constexpr double kFinalGridHz = 1000;  // the final check also samples on a 1 kHz grid
 constexpr int kTightenRounds = 4;
 constexpr int kLoosenRounds = 2;
+constexpr std::size_t kPromotions = 4;
 constexpr double kHuge = 1e30;
 constexpr double kMinDot = 1e-5;  // a decoded pair's |dot| a float player cannot misread
 // The metric the budget mark was measured with: 2 plays decoded keys as three.js does (length
@@ -571,6 +572,42 @@ std::vector<double> donor_weights(const Compressor& comp, const Pass& pass, std:
   return w;
 }
 
+// Greedy upgrades after the passes, where the shares still leave bytes on the table: a track
+// whose bytes fall when its tolerance doubles (a float track just under the 16-bit step, say)
+// gets that tolerance alone if the full pose still holds within kTarget of every bound. Tried in
+// order of bytes saved, for savings of at least 2 % of the animation, at most kPromotions times.
+int promote(const Compressor& comp, const std::vector<double>& bound, Pass& pass) {
+  const std::size_t tracks = comp.cleaned.size();
+  std::vector<Candidate> looser(tracks);
+  std::vector<std::size_t> saving(tracks, 0);
+  auto bytes = [](const Candidate& c) { return encoded_bytes(c.write.times.size(), c.encoding); };
+  detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
+    const Candidate& c = pass.cands[i];
+    if (c.tolerance_rad <= 0.0 || c.dropped) return;
+    looser[i] = comp.compress_one(i, 2.0 * c.tolerance_rad);
+    if (bytes(looser[i]) < bytes(c)) saving[i] = bytes(c) - bytes(looser[i]);
+  });
+  std::vector<std::size_t> order;
+  const std::size_t total = stored_bytes(pass.cands);
+  for (std::size_t i = 0; i < tracks; ++i)
+    if (saving[i] > 0 && 50 * saving[i] >= total) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return saving[a] > saving[b]; });
+  if (order.size() > kPromotions) order.resize(kPromotions);
+  int evaluations = 0;
+  for (std::size_t i : order) {
+    std::vector<Candidate> trial = pass.cands;
+    trial[i] = looser[i];
+    if (stored_bytes(trial) >= stored_bytes(pass.cands)) continue;
+    ++evaluations;
+    if (!within(object_mm(comp.measure(trial, 0.0)), bound, kTarget)) continue;
+    pass.tols[static_cast<std::size_t>(comp.anim.rotations[i].node)].angle_rad =
+        looser[i].tolerance_rad;
+    pass.cands = std::move(trial);
+  }
+  return evaluations;
+}
+
 }  // namespace
 
 double final_grid_hz(const Animation&) { return kFinalGridHz; }
@@ -649,6 +686,8 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
       }
     }
   }
+
+  evaluations += promote(comp, bound, pass);
 
   // The final check: the full pose on the dense grid and at 1 kHz.
   AnimationOutcome outcome;
