@@ -31,6 +31,8 @@ GlbParts parse_glb(std::span<const std::uint8_t> bytes) {
                    " bytes, shorter than the 12-byte header");
   if (!has_glb_magic(bytes)) throw GlbError("not a GLB file (bad magic)");
   const std::uint32_t version = u32(bytes.data() + 4);
+  if (version == 1)
+    throw GlbError("GLB version 1: glTF 1.0 is not supported: rotclean reads glTF 2.0");
   if (version != 2) throw GlbError("GLB version " + std::to_string(version) + ", expected 2");
   const std::uint64_t length = u32(bytes.data() + 8);
   if (length > bytes.size())

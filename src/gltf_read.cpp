@@ -15,8 +15,10 @@
 #include "accessor.hpp"
 #include "glb.hpp"
 #include "gltf_accessor.hpp"
+#include "gltf_limits.hpp"
 #include "gltf_meshopt.hpp"
 #include "gltf_uri.hpp"
+#include "gltf_validate.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/gltf_io.hpp"
 #include "rotclean/quat.hpp"
@@ -92,6 +94,18 @@ struct Loader {
 
   [[noreturn]] void fail(const std::string& what) const { throw InputError(name + ": " + what); }
 
+  // Runs a check of gltf_validate.hpp / gltf_limits.hpp, its refusal prefixed with the file.
+  template <class Check>
+  void check(Check&& run) const {
+    try {
+      run();
+    } catch (const detail::RuleError& e) {
+      fail(e.what());
+    } catch (const detail::LimitError& e) {
+      fail(e.what());
+    }
+  }
+
   void repair(const std::string& what, std::size_t& counter, std::size_t n = 1) {
     if (options.strict) fail(what + " (a repairable rule break, refused in strict mode)");
     counter += n;
@@ -119,6 +133,7 @@ struct Loader {
   void precheck_json() {
     const json& j = src.json;
     if (!j.is_object()) fail("broken JSON: the top level is not an object");
+    check([&] { detail::check_asset(j); });
     // KHR_meshopt_compression (the Khronos successor) uses bitstream versions Debian's
     // libmeshoptimizer 0.18 cannot decode; its fallback buffers usually hold no data, which
     // tinygltf would fill with unrelated GLB bytes: refuse rather than read garbage.
@@ -260,12 +275,17 @@ struct Loader {
     }
     // Some exporters pad the JSON chunk with NULs instead of spaces.
     while (!text.empty() && (text.back() == '\0' || text.back() == ' ')) text.remove_suffix(1);
+    // Nesting and size are bounded before anything recursive (or big) is built from the text.
+    detail::JsonShape shape;
+    check([&] { shape = detail::scan_json(text, bytes.size()); });
     try {
       src.json = json::parse(text);
     } catch (const std::exception& e) {
       fail(std::string("broken JSON: ") + e.what());
     }
+    check([&] { detail::check_model_cost(src.json, shape, bytes.size()); });
     precheck_json();
+    check([&] { detail::check_channel_targets(src.json); });
 
     // tinygltf 2.7 refuses primitive indices without a bufferView, which is exactly what
     // KHR_draco_mesh_compression primitives have: hide those from it (the writer uses the
@@ -313,6 +333,9 @@ struct Loader {
              std::to_string(src.model.buffers[i].data.size()) +
              " bytes, less than its byteLength " + std::to_string(blen));
     }
+    std::size_t file_bytes = bytes.size();
+    for (const tinygltf::Buffer& b : src.model.buffers) file_bytes += b.data.size();
+    check([&] { detail::check_animation_cost(src.json, src.model, file_bytes); });
     // External images are not loaded by tinygltf; the writer needs them: check they exist.
     for (const tinygltf::Image& image : src.model.images) {
       if (image.bufferView >= 0 || image.uri.empty() || detail::is_data_uri(image.uri)) continue;
@@ -356,15 +379,8 @@ struct Loader {
       if (n.scale.size() == 3)
         out.scale = glm::vec3(float(n.scale[0]), float(n.scale[1]), float(n.scale[2]));
     }
-    // One parent each; a cycle shows as a walk up the parents longer than the node count.
-    for (std::size_t i = 0; i < doc.nodes.size(); ++i) {
-      int p = doc.nodes[i].parent;
-      for (std::size_t steps = 0; p >= 0; ++steps) {
-        if (steps > doc.nodes.size() || std::size_t(p) == i)
-          fail("the node hierarchy has a cycle through node " + std::to_string(i));
-        p = doc.nodes[std::size_t(p)].parent;
-      }
-    }
+    // One parent each (above); no cycle, checked in one pass (a long chain costs linear time).
+    check([&] { detail::check_hierarchy(doc.nodes); });
     for (std::size_t s = 0; s < src.model.skins.size(); ++s) {
       const tinygltf::Skin& skin = src.model.skins[s];
       Skin out;
@@ -385,7 +401,8 @@ struct Loader {
   std::string where(std::size_t a, std::size_t s) const {
     std::string w = "animation " + std::to_string(a);
     const std::string& n = src.model.animations[a].name;
-    if (!n.empty()) w += " '" + n + "'";
+    // A name is capped in messages: a 50 MB name must not make a 50 MB error line.
+    if (!n.empty()) w += " '" + (n.size() > 64 ? n.substr(0, 60) + "..." : n) + "'";
     return w + " sampler " + std::to_string(s);
   }
 
@@ -574,6 +591,9 @@ struct Loader {
           fail(sctx + ": unknown interpolation '" + sampler.interpolation + "'");
 
         const std::vector<float>& times = input_times(sampler.input, sctx);
+        if (interp == Interpolation::CubicSpline && times.size() < 2)
+          fail(sctx + ": a CUBICSPLINE sampler needs at least 2 keyframes, input accessor " +
+               std::to_string(sampler.input) + " has " + std::to_string(times.size()));
         src.sampler_times[a][s] = times;
 
         const std::string octx = sctx + ": output accessor " + std::to_string(sampler.output);

@@ -236,6 +236,52 @@ void data_cases(Builder& b, const RotationRef& r) {
   });
 }
 
+// Rules of the spec rotclean checks (docs/robustness.md): each broken on this rig's first rotation.
+void spec_cases(Builder& b, const RotationRef& r) {
+  const json& j = b.base.json;
+  b.add("output.byteOffset+2", "spec", {"multiple of its component size"}, [&](Asset& a) {
+    json& acc = a.json["accessors"][r.output];
+    acc["byteOffset"] = acc.value("byteOffset", 0) + 2;
+  });
+  b.add("channel-duplicated", "spec", {"both target"}, [&](Asset& a) {
+    json& channels = a.json["animations"][r.animation]["channels"];
+    channels.push_back(channels[r.channel]);
+  });
+  const int node = j["animations"][r.animation]["channels"][r.channel]["target"]["node"];
+  b.add("animated-node-has-matrix", "spec", {"has a matrix"}, [&](Asset& a) {
+    a.json["nodes"][node]["matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  });
+  b.add("asset.version=1.0", "spec", {"glTF 1.0 is not supported: rotclean reads glTF 2.0"},
+        [&](Asset& a) { a.json["asset"]["version"] = "1.0"; });
+  b.add("asset.minVersion=2.1", "spec", {"minVersion"},
+        [&](Asset& a) { a.json["asset"]["minVersion"] = "2.1"; });
+}
+
+// JSON text with `,"extras": <value>` spliced in before its closing brace.
+std::string with_extras(std::string text, const std::string& value) {
+  const std::size_t end = text.find_last_of('}');
+  return text.substr(0, end) + ",\"extras\":" + value + "}";
+}
+
+// Inputs that would cost stack or memory out of proportion (gltf_limits.hpp): nesting 100,000
+// deep, as .glb and, for a .gltf rig, in its own text form.
+void limit_cases(const Asset& asset, const Bytes* gltf_text, std::vector<BadCase>& out) {
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  BadCase c;
+  c.name = "extras-nested-100000";
+  c.cls = "limit";
+  c.keywords = {"nesting limit of 512"};
+  c.bytes = pack_glb_text(with_extras(asset.json.dump(), deep), asset.bin);
+  out.push_back(c);
+  if (gltf_text) {
+    c.name = "gltf-extras-nested-100000";
+    c.gltf_text = true;
+    const std::string text = with_extras(std::string(gltf_text->begin(), gltf_text->end()), deep);
+    c.bytes.assign(text.begin(), text.end());
+    out.push_back(c);
+  }
+}
+
 }  // namespace
 
 std::vector<fs::path> testdata_rigs() {
@@ -261,11 +307,15 @@ std::vector<BadCase> malformed_cases(const fs::path& rig) {
   flips(glb, 20, json_end, "json", 77, false, out);
   flips(glb, json_end + 8, glb.size(), "bin", 78, false, out);
 
+  Bytes text;
+  if (rig.extension() == ".gltf") {
+    std::ifstream in(rig, std::ios::binary);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  limit_cases(asset, text.empty() ? nullptr : &text, out);
   if (rig.extension() == ".gltf") {
     // The text form as shipped: truncated (any proper prefix of the trimmed JSON is invalid)
     // and flipped; and a missing external file.
-    std::ifstream in(rig, std::ios::binary);
-    Bytes text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
     std::size_t trimmed = text.size();
     while (trimmed > 0 && std::isspace(text[trimmed - 1])) --trimmed;
     std::mt19937 rng(4321);
@@ -307,6 +357,7 @@ std::vector<BadCase> malformed_cases(const fs::path& rig) {
   if (r) {
     index_cases(b, r->animation, r->channel);
     data_cases(b, *r);
+    spec_cases(b, *r);
   } else if (j.contains("animations") && !j["animations"].empty() &&
              !j["animations"][0]["channels"].empty()) {
     index_cases(b, 0, 0);

@@ -12,7 +12,8 @@ namespace rotclean::test {
 
 struct BadCase {
   std::string name;  // e.g. "truncate@20", "sampler.input=count"
-  std::string cls;   // truncation, header, flip, index, type, times, values, huge, missing
+  std::string cls;   // truncation, header, flip, index, type, times, values, huge, missing,
+                     // spec (a MUST of the glTF 2.0 spec), limit (a resource limit)
   Bytes bytes;
   bool gltf_text = false;             // a .gltf (JSON text) rather than a .glb
   bool may_succeed = false;           // random flips may leave a valid file

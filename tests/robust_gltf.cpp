@@ -89,8 +89,9 @@ std::optional<Asset> parse_glb(const Bytes& glb) {
   return a;
 }
 
-Bytes pack_glb(const json& j, const Bytes& bin) {
-  std::string text = j.dump();
+Bytes pack_glb(const json& j, const Bytes& bin) { return pack_glb_text(j.dump(), bin); }
+
+Bytes pack_glb_text(const std::string& text, const Bytes& bin) {
   Bytes js(text.begin(), text.end());
   pad4(js, ' ');
   Bytes b = bin;

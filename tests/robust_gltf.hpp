@@ -32,6 +32,8 @@ std::vector<Bytes> resolve_buffers(const nlohmann::json& j, const Bytes& glb_bin
 std::optional<Asset> parse_glb(const Bytes& glb);
 Bytes pack_glb(const nlohmann::json& j, const Bytes& bin);
 Bytes pack_glb(const Asset& a);
+// From JSON text as it is (e.g. nested deeper than nlohmann can dump).
+Bytes pack_glb_text(const std::string& json_text, const Bytes& bin);
 
 // Reads a .gltf or .glb rig into one self-contained asset: a single buffer (the BIN chunk) holding
 // every former buffer (views re-pointed, offsets shifted) and every image's bytes.

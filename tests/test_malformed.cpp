@@ -175,7 +175,8 @@ TEST_P(MalformedSuite, CliRepresentativeSubset) {
   for (const BadCase& c : malformed_cases(rig)) {
     // Two of every class per rig (every header lie and every index field: they are cheap and
     // each takes a different path through the loader).
-    const int limit = (c.cls == "index" || c.cls == "header" || c.cls == "huge") ? 100 : 2;
+    const int limit =
+        (c.cls == "index" || c.cls == "header" || c.cls == "huge" || c.cls == "spec") ? 100 : 2;
     if (taken[c.cls + (c.gltf_text ? "-text" : "")]++ >= limit) continue;
     if (c.may_succeed) {
       expect_cli_survives(c, rig, flips_validated++ < 1);
