@@ -38,6 +38,10 @@ GlbParts parse_glb(std::span<const std::uint8_t> bytes) {
   if (length > bytes.size())
     throw GlbError("truncated GLB: header declares " + std::to_string(length) +
                    " bytes, the file has " + std::to_string(bytes.size()));
+  if (length < bytes.size())
+    throw GlbError("garbled GLB: header declares " + std::to_string(length) +
+                   " bytes, the file has " + std::to_string(bytes.size()) +
+                   " (the length must equal the file's)");
   if (length < 20)
     throw GlbError("garbled GLB: declared length " + std::to_string(length) +
                    " leaves no room for the JSON chunk");
@@ -64,9 +68,10 @@ GlbParts parse_glb(std::span<const std::uint8_t> bytes) {
       parts.bin = std::span<const std::uint8_t>(data, chunk_length);
     }
     // Other chunk types are skipped, as the spec requires.
+    if (chunk_length % 4 != 0)
+      throw GlbError("garbled GLB: chunk at byte " + std::to_string(pos - 8) + " has length " +
+                     std::to_string(chunk_length) + ", not a multiple of 4 (chunks are padded)");
     pos += chunk_length;
-    // Chunks are 4-byte aligned; tolerate missing padding at the very end only.
-    pos = (pos + 3) & ~std::uint64_t(3);
   }
   if (!have_json) throw GlbError("garbled GLB: no JSON chunk");
   return parts;

@@ -285,7 +285,10 @@ struct Loader {
     }
     check([&] { detail::check_model_cost(src.json, shape, bytes.size()); });
     precheck_json();
-    check([&] { detail::check_channel_targets(src.json); });
+    check([&] {
+      detail::check_channel_targets(src.json);
+      detail::check_node_transforms(src.json);
+    });
 
     // tinygltf 2.7 refuses primitive indices without a bufferView, which is exactly what
     // KHR_draco_mesh_compression primitives have: hide those from it (the writer uses the

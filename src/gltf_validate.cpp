@@ -115,6 +115,19 @@ void check_channel_targets(const json& j) {
   }
 }
 
+void check_node_transforms(const json& j) {
+  auto nodes = j.find("nodes");
+  if (nodes == j.end() || !nodes->is_array()) return;
+  for (std::size_t i = 0; i < nodes->size(); ++i) {
+    const json& n = (*nodes)[i];
+    if (!n.is_object() || !n.contains("matrix")) continue;
+    for (const char* trs : {"translation", "rotation", "scale"})
+      if (n.contains(trs))
+        throw RuleError("node " + std::to_string(i) + " has both a matrix and a " + trs +
+                        " (a node's local transform is one or the other, never both)");
+  }
+}
+
 void check_hierarchy(const std::vector<Node>& nodes) {
   // 0: not seen, 1: on the current walk up, 2: reaches a root. Each node is walked once.
   std::vector<unsigned char> state(nodes.size(), 0);

@@ -162,6 +162,70 @@ TEST(SpecRules, AnimatedNodesHaveNoMatrix) {
   EXPECT_NO_THROW(load_from_memory(to_glb(b), "ok.glb", "."));
 }
 
+TEST(SpecRules, ANodeHasAMatrixOrTrsNotBoth) {
+  Built b = good();
+  b.json["nodes"][0]["rotation"] = {0, 0, 0, 1};  // node 0 is not animated
+  b.json["nodes"][0]["matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  expect_refused(b, "node 0 has both a matrix and a rotation");
+}
+
+TEST(SpecRules, GlbLengthAndChunkPaddingAreExact) {
+  const std::vector<std::uint8_t> glb = to_glb(good());
+  ASSERT_NO_THROW(load_from_memory(glb, "ok.glb", "."));
+  // Bytes after the declared length (a concatenated or damaged download).
+  std::vector<std::uint8_t> longer = glb;
+  longer.insert(longer.end(), 4, 0);
+  try {
+    load_from_memory(longer, "long.glb", ".");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the length must equal the file's"), std::string::npos)
+        << e.what();
+  }
+  // The final BIN chunk without its padding: length and file both 1 byte short of 4-aligned.
+  std::vector<std::uint8_t> unpadded = glb;
+  std::uint32_t json_len = 0, bin_len = 0, total = 0;
+  std::memcpy(&json_len, glb.data() + 12, 4);
+  std::memcpy(&bin_len, glb.data() + 20 + json_len, 4);
+  unpadded.pop_back();
+  bin_len -= 1;
+  total = std::uint32_t(unpadded.size());
+  std::memcpy(unpadded.data() + 20 + json_len, &bin_len, 4);
+  std::memcpy(unpadded.data() + 8, &total, 4);
+  try {
+    load_from_memory(unpadded, "unpadded.glb", ".");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a multiple of 4"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SpecRules, UnknownGlbChunksAreSkipped) {
+  const std::vector<std::uint8_t> glb = to_glb(good());
+  std::vector<std::uint8_t> more = glb;
+  const std::uint8_t chunk[12] = {4, 0, 0, 0, 'X', 'T', 'R', 'A', 1, 2, 3, 4};
+  more.insert(more.end(), chunk, chunk + 12);
+  const std::uint32_t total = std::uint32_t(more.size());
+  std::memcpy(more.data() + 8, &total, 4);
+  Document doc = load_from_memory(more, "extra-chunk.glb", ".");
+  EXPECT_EQ(doc.animations.at(0).rotations.size(), 1u);
+}
+
+TEST(SpecRules, ViewsAreAtLeastOneByteAndWeightsNeedMorphTargets) {
+  Built b = good();
+  const int view = b.json["accessors"][0]["bufferView"];
+  b.json["bufferViews"][view]["byteLength"] = 0;
+  expect_refused(b, "bufferView " + std::to_string(view) + " (byteOffset");
+  b = good();
+  // The translation channel read as weights: 12 SCALAR floats for 4 keys, on a node without
+  // a mesh (the type is right, so only the missing morph targets are wrong).
+  b.json["animations"][0]["channels"][1]["target"]["path"] = "weights";
+  const int out = b.json["animations"][0]["samplers"][1]["output"];
+  b.json["accessors"][out]["type"] = "SCALAR";
+  b.json["accessors"][out]["count"] = 12;
+  expect_refused(b, "weights channel targets node 2, which has no morph targets");
+}
+
 TEST(SpecRules, AssetVersionIsTwoPointSomething) {
   Built b = good();
   b.json["asset"]["version"] = "1.0";

@@ -31,6 +31,20 @@ for f in "$root"/testdata/*/*.glb "$root"/testdata/*/*.gltf; do
   ln -s "$f" "$seeds/$(basename "$f")"
 done
 
+# Generated seeds the byte mutator would never build: AnimatedTriangle with extras nested just
+# within and just past the loader's JSON nesting limit (512, src/gltf_limits.hpp), as objects
+# and as arrays, so mutations explore both sides of it (the dictionary has nesting tokens too).
+triangle="$root/testdata/AnimatedTriangle/AnimatedTriangle.gltf"
+repeat() { local out=""; for ((k = 0; k < $2; ++k)); do out+=$1; done; printf '%s' "$out"; }
+for depth in 510 512; do
+  body=$(cat "$triangle")
+  body=${body%\}*}  # drop the closing brace
+  printf '%s,"extras":%s%s}\n' "$body" "$(repeat '[' $depth)" "$(repeat ']' $depth)" \
+    > "$seeds/nested-arrays-$depth.gltf"
+  printf '%s,"extras":%s0%s}\n' "$body" "$(repeat '{"a":' $depth)" "$(repeat '}' $depth)" \
+    > "$seeds/nested-objects-$depth.gltf"
+done
+
 # A .gltf seed's external files (AnimatedCube.bin, its images) resolve here.
 export ROTCLEAN_FUZZ_BASE="$root/testdata/AnimatedCube"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:allocator_may_return_null=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
