@@ -282,6 +282,28 @@ TEST(Limits, CleanInfoAndDiffRefuseEveryCaseCleanly) {
   }
 }
 
+TEST(Limits, LongStringsCostMemoryInProportion) {
+  // A 16 MB name is read, cleaned and kept, within the malformed suite's memory budget (a fixed
+  // allowance plus 8 times the file): strings cost a small multiple of their size.
+  TempDir dir;
+  std::size_t size = 0;
+  {
+    Built b = good();
+    b.json["nodes"][2]["name"] = std::string(16 << 20, 'x');
+    const Bytes bytes = to_glb(b);
+    size = bytes.size();
+    write_bytes(dir / "name.glb", bytes);
+  }
+  ::malloc_trim(0);
+  const fs::path out = dir / "out.glb";
+  ChildResult r =
+      run_child({cli_path().string(), "clean", (dir / "name.glb").string(), "-o", out.string()});
+  EXPECT_EQ(r.signal, 0);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_LE(r.max_rss_kb, rss_budget_kb(size)) << "peak RSS " << r.max_rss_kb << " kB";
+  EXPECT_EQ(load(out).nodes.at(2).name.size(), std::size_t(16 << 20));
+}
+
 TEST(Limits, BatchFailsOnlyTheDeepFile) {
   TempDir dir;
   fs::create_directories(dir / "in");
