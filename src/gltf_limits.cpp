@@ -39,6 +39,29 @@ std::size_t element_cost(const std::string& key) {
   return 0;
 }
 
+// The arrays inside top-level elements that tinygltf turns into big structs: mesh primitives,
+// animation channels and samplers (rotclean keeps a ChannelInfo per channel too). Adds their
+// count to `items`.
+std::size_t nested_cost(const std::string& key, const nlohmann::json& array, std::size_t& items) {
+  auto size_of = [&](const nlohmann::json& element, const char* member) -> std::size_t {
+    if (!element.is_object()) return 0;
+    auto it = element.find(member);
+    const std::size_t n = it != element.end() && it->is_array() ? it->size() : 0;
+    items += n;
+    return n;
+  };
+  std::size_t cost = 0;
+  for (const nlohmann::json& element : array) {
+    if (key == "meshes") cost += size_of(element, "primitives") * sizeof(tinygltf::Primitive);
+    if (key == "animations") {
+      cost +=
+          size_of(element, "channels") * (sizeof(tinygltf::AnimationChannel) + sizeof(ChannelInfo));
+      cost += size_of(element, "samplers") * sizeof(tinygltf::AnimationSampler);
+    }
+  }
+  return cost;
+}
+
 std::size_t count_of(const tinygltf::Model& model, long long accessor, std::size_t& components) {
   components = 0;
   if (accessor < 0 || std::size_t(accessor) >= model.accessors.size()) return 0;
@@ -109,11 +132,15 @@ void check_model_cost(const nlohmann::json& j, const JsonShape& shape, std::size
   if (!j.is_object()) return;
   for (const auto& [key, value] : j.items()) {
     if (!value.is_array()) continue;
-    const std::size_t c = value.size() * element_cost(key);
+    std::size_t inner = 0;
+    const std::size_t c = value.size() * element_cost(key) + nested_cost(key, value, inner);
     cost += c;
     if (c > biggest_cost) {
       biggest_cost = c;
       biggest = std::to_string(value.size()) + " " + key;
+      if (inner)
+        biggest += " (with " + std::to_string(inner) +
+                   (key == "meshes" ? " primitives)" : " channels and samplers)");
     }
   }
   if (cost > memory_budget(input_bytes))

@@ -128,6 +128,12 @@ TEST(Limits, HugeArraysOfTinyObjectsAreRefusedBeforeTheyAreBuilt) {
   for (int i = 0; i < 1000000; ++i) j["nodes"].push_back(json::object());
   expect_refused(pack_glb_text(j.dump(), b.bin), "nodes.glb",
                  "its 1000003 nodes and the rest of its JSON would take about");
+  // 1 million primitives in one mesh (17 MB): ~870 MB in tinygltf; the nested array is costed.
+  j = b.json;
+  j["meshes"] = json::array({{{"primitives", json::array()}}});
+  for (int i = 0; i < 1000000; ++i) j["meshes"][0]["primitives"].push_back({{"attributes", json::object()}});
+  expect_refused(pack_glb_text(j.dump(), b.bin), "prims.glb",
+                 "its 1 meshes (with 1000000 primitives) and the rest of its JSON");
   // 100,000 nodes in a 1 MB file are within the limit.
   j = b.json;
   for (int i = 0; i < 100000; ++i) j["nodes"].push_back(json::object());
