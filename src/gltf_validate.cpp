@@ -2,8 +2,11 @@
 #include "gltf_validate.hpp"
 
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
+
+#include "gltf_pointer.hpp"
 
 namespace rotclean::detail {
 namespace {
@@ -82,7 +85,11 @@ void check_channel_targets(const json& j) {
       const json& t = ch["target"];
       if (!t.contains("path") || !t["path"].is_string()) continue;
       const std::string path = t["path"].get<std::string>();
+      // The node property the channel animates, by path or by a KHR_animation_pointer to a node's
+      // TRS / weights (the same target either way); other pointers are keyed by their text.
       std::string key;
+      std::optional<std::size_t> node;
+      std::string animated = path;
       if (path == "pointer") {
         const json* ext = t.contains("extensions") && t["extensions"].is_object() &&
                                   t["extensions"].contains("KHR_animation_pointer")
@@ -91,18 +98,29 @@ void check_channel_targets(const json& j) {
         if (!ext || !ext->is_object() || !ext->contains("pointer") ||
             !(*ext)["pointer"].is_string())
           continue;
-        key = "pointer " + (*ext)["pointer"].get<std::string>();
+        const std::string pointer = (*ext)["pointer"].get<std::string>();
+        key = "pointer " + pointer;
+        try {
+          if (const auto np = parse_node_pointer(pointer); np && np->node >= 0) {
+            node = static_cast<std::size_t>(np->node);
+            animated = to_string(np->path);
+          }
+        } catch (const PointerError&) {
+          // An invalid pointer is the reader's to report, naming the rule it breaks.
+        }
       } else if (t.contains("node") && t["node"].is_number_unsigned()) {
-        const auto node = t["node"].get<std::size_t>();
-        key = "node " + std::to_string(node) + " " + path;
-        if (nodes && node < nodes->size() && (*nodes)[node].is_object() &&
-            (*nodes)[node].contains("matrix"))
-          throw RuleError("animation " + std::to_string(a) + " channel " + std::to_string(c) +
-                          " animates node " + std::to_string(node) +
-                          ", which has a matrix (an animated node must use translation, "
-                          "rotation and scale, never matrix)");
+        node = t["node"].get<std::size_t>();
       } else {
         continue;
+      }
+      if (node) {
+        key = "node " + std::to_string(*node) + " " + animated;
+        if (nodes && *node < nodes->size() && (*nodes)[*node].is_object() &&
+            (*nodes)[*node].contains("matrix"))
+          throw RuleError("animation " + std::to_string(a) + " channel " + std::to_string(c) +
+                          " animates node " + std::to_string(*node) +
+                          ", which has a matrix (an animated node must use translation, "
+                          "rotation and scale, never matrix)");
       }
       auto [it, added] = first.emplace(key, c);
       if (!added)

@@ -147,7 +147,20 @@ TEST(SpecRules, OneChannelPerTargetWithinAnAnimation) {
               {"extensions", {{"KHR_animation_pointer", {{"pointer", "/nodes/0/rotation"}}}}}}}};
   b.json["animations"][0]["channels"].push_back(p);
   b.json["animations"][0]["channels"].push_back(p);
-  expect_refused(b, "channels 2 and 3 both target pointer /nodes/0/rotation");
+  expect_refused(b, "channels 2 and 3 both target node 0 rotation");
+  // A pointer to a node's rotation and a path channel on the same node: one target, two spellings.
+  b = good();
+  p["target"]["extensions"]["KHR_animation_pointer"]["pointer"] = "/nodes/1/rotation";
+  b.json["animations"][0]["channels"].push_back(p);
+  expect_refused(b, "animation 0: channels 0 and 2 both target node 1 rotation");
+  // Pointers to anything but a node's TRS / weights are keyed by their text: distinct is valid.
+  b = good();
+  p["target"]["extensions"]["KHR_animation_pointer"]["pointer"] =
+      "/materials/0/pbrMetallicRoughness/baseColorFactor";
+  b.json["animations"][0]["channels"].push_back(p);
+  p["target"]["extensions"]["KHR_animation_pointer"]["pointer"] = "/materials/0/emissiveFactor";
+  b.json["animations"][0]["channels"].push_back(p);
+  EXPECT_NO_THROW(load_from_memory(to_glb(b), "ok.glb", "."));
 }
 
 TEST(SpecRules, AnimatedNodesHaveNoMatrix) {
