@@ -6,35 +6,37 @@
 namespace rotclean::detail {
 
 TrackCursor::TrackCursor(const RotationTrack& track, Blend blend, bool as_decoded)
-    : track_(&track), blend_(blend), as_decoded_(as_decoded) {
-  keys_.reserve(track.values.size());
-  for (const glm::quat& q : track.values) {
-    const glm::dquat d = reduce_detail::to_d(q);
-    keys_.push_back(as_decoded ? d : reduce_detail::normalized(d));
-  }
+    : track_(&track),
+      blend_(blend),
+      as_decoded_(as_decoded),
+      n_(std::min(track.times.size(), track.values.size())) {}
+
+glm::dquat TrackCursor::key(std::size_t k) const {
+  const glm::dquat d = reduce_detail::to_d(track_->values[k]);
+  return as_decoded_ ? d : reduce_detail::normalized(d);
 }
 
 void TrackCursor::enter(std::size_t k) {
   if (arc_k_ == k) return;
   arc_k_ = k;
   if (as_decoded_ && blend_ == Blend::Slerp) {
-    three_ = ThreeArc(keys_[k], keys_[k + 1]);
+    three_ = ThreeArc(key(k), key(k + 1));
   } else {
-    arc_ = reduce_detail::Arc(keys_[k], keys_[k + 1]);
+    arc_ = reduce_detail::Arc(key(k), key(k + 1));
   }
 }
 
 glm::dquat TrackCursor::at(float t) {
   const std::vector<float>& times = track_->times;
-  const std::size_t n = std::min(times.size(), keys_.size());
+  const std::size_t n = n_;
   if (n == 0) return glm::dquat(1, 0, 0, 0);
   if (track_->interpolation == Interpolation::CubicSpline)
     return glm::normalize(glm::dquat(sample(*track_, t, blend_)));
-  if (!(t > times.front())) return keys_[0];  // also catches NaN
-  if (t >= times[n - 1]) return keys_[n - 1];
+  if (!(t > times.front())) return key(0);  // also catches NaN
+  if (t >= times[n - 1]) return key(n - 1);
   if (k_ + 1 >= n || t < times[k_]) k_ = 0;  // times went back: start over
   while (k_ + 2 < n && t >= times[k_ + 1]) ++k_;
-  if (track_->interpolation == Interpolation::Step) return keys_[k_];
+  if (track_->interpolation == Interpolation::Step) return key(k_);
   enter(k_);
   const double t0 = times[k_], t1 = times[k_ + 1];
   const double u = (double(t) - t0) / (t1 - t0);

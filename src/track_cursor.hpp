@@ -7,7 +7,6 @@
 #pragma once
 #include <glm/ext/quaternion_double.hpp>
 #include <limits>
-#include <vector>
 
 #include "reduce_math.hpp"
 #include "rotclean/playback.hpp"
@@ -21,12 +20,13 @@ class TrackCursor {
   glm::dquat at(float t);
 
  private:
-  void enter(std::size_t k);  // make segment k current
+  void enter(std::size_t k);            // make segment k current
+  glm::dquat key(std::size_t k) const;  // key k, normalized or as decoded
 
   const RotationTrack* track_;
   Blend blend_;
   bool as_decoded_;
-  std::vector<glm::dquat> keys_;  // normalized, or as decoded
+  std::size_t n_ = 0;  // keys with a time
   std::size_t k_ = 0;
   std::size_t arc_k_ = std::numeric_limits<std::size_t>::max();
   reduce_detail::Arc arc_{glm::dquat(1, 0, 0, 0), glm::dquat(1, 0, 0, 0)};
