@@ -1,0 +1,402 @@
+// Per-track compression (see clean_tracks.hpp): LINEAR tracks through compress_track (optimal
+// reduction + the cheapest quantization that fits), STEP tracks by merging runs and quantizing,
+// meshopt's QUATERNION filter at the fewest bits that fit, the source's storage when it is no
+// larger; the Compressor runs them over an animation and measures the full pose.
+#include "clean_tracks.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <set>
+
+#include "parallel.hpp"
+#include "rotclean/budget.hpp"
+#include "rotclean/meshopt_quat.hpp"
+#include "rotclean/metric.hpp"
+#include "rotclean/playback.hpp"
+#include "rotclean/quantize.hpp"
+#include "rotclean/quat.hpp"
+#include "rotclean/reduce.hpp"
+#include "rotclean/sample.hpp"
+
+namespace rotclean::detail {
+namespace {
+
+constexpr double kMinDot = 1e-5;  // a decoded pair's |dot| a float player cannot misread
+
+double angle_rad(const glm::quat& a, const glm::quat& b) {
+  return angle_deg(a, b) * (std::acos(-1.0) / 180.0);
+}
+
+// Largest error between a STEP source and a STEP candidate (both hold each key until the next):
+// at every source key, the candidate's value there, as an angle plus what a player that applies
+// the decoded key as it is adds (playback.hpp).
+double step_error(const RotationTrack& src, std::span<const float> times,
+                  std::span<const glm::quat> values) {
+  double worst = 0.0;
+  std::size_t j = 0;
+  for (std::size_t k = 0; k < src.times.size(); ++k) {
+    while (j + 1 < times.size() && times[j + 1] <= src.times[k]) ++j;
+    worst = std::max(worst, angle_rad(src.values[k], values[j]) + length_distortion(values[j]));
+  }
+  return worst;
+}
+
+// The fewest filter bits whose decoded keys keep the track within `tolerance` (LINEAR: played
+// against the source on the dense grid; STEP: key by key). nullopt when even 16 bits do not.
+std::optional<std::pair<int, std::vector<glm::quat>>> try_meshopt(const RotationTrack& src,
+                                                                  std::span<const float> times,
+                                                                  std::span<const glm::quat> values,
+                                                                  double tolerance, Player player,
+                                                                  int subdivisions) {
+  for (int bits = kMeshoptQuatMinBits; bits <= kMeshoptQuatMaxBits; ++bits) {
+    if (meshopt_quat_error_bound(bits) > 4.0 * tolerance) continue;  // hopeless: skip the work
+    std::vector<glm::quat> decoded = meshopt_quat_roundtrip(values, bits);
+    bool ok = true;
+    if (src.interpolation == Interpolation::Linear)
+      for (std::size_t k = 1; k < decoded.size() && ok; ++k) {
+        const glm::dquat a(decoded[k - 1]), b(decoded[k]);
+        ok = std::abs(glm::dot(a, b)) >= kMinDot * std::sqrt(glm::dot(a, a) * glm::dot(b, b));
+      }
+    if (!ok) continue;
+    const double err =
+        src.interpolation == Interpolation::Step
+            ? step_error(src, times, decoded)
+            : max_angle_error(src.times, src.values, times, decoded, player, subdivisions) +
+                  max_length_distortion(decoded);
+    if (err <= tolerance) return std::make_pair(bits, std::move(decoded));
+  }
+  return std::nullopt;
+}
+
+bool meshopt_allowed(const CleanOptions& o) {
+  return o.write.meshopt && (o.quantize == QuantizeMode::Auto || o.quantize == QuantizeMode::Int16);
+}
+
+void set_keys(Candidate& c, Interpolation interp, std::vector<float> times,
+              std::vector<glm::quat> write, std::vector<glm::quat> played) {
+  c.write.interpolation = c.played.interpolation = interp;
+  c.write.times = times;
+  c.played.times = std::move(times);
+  c.write.values = std::move(write);
+  c.played.values = std::move(played);
+}
+
+// Tries the meshopt filter on keys chosen for its own bound; keeps it when it fits.
+void prefer_meshopt(Candidate& c, const RotationTrack& src, double tol, const CleanOptions& o,
+                    const ReduceOptions& base) {
+  // Reduce for a filter depth that leaves most of the budget to the keys.
+  int bits = kMeshoptQuatMinBits;
+  while (bits < kMeshoptQuatMaxBits && meshopt_quat_error_bound(bits) > 0.3 * tol) ++bits;
+  const double room = std::max(0.0, tol - meshopt_quat_error_bound(bits));
+  std::vector<float> times;
+  std::vector<glm::quat> values;
+  if (o.reduce && src.interpolation == Interpolation::Linear) {
+    ReduceOptions ro = base;
+    ro.tolerance_rad = room;
+    ReduceResult r = reduce(src.times, src.values, ro);
+    times = std::move(r.times);
+    values = std::move(r.values);
+  } else {
+    times = c.write.times;  // STEP merge or every key: same keys as the plain candidate
+    values = c.write.values;
+    if (c.encoding != Encoding::Float) {  // the plain candidate holds decoded keys: use unit ones
+      for (glm::quat& q : values) q = glm::normalize(q);
+    }
+  }
+  auto m = try_meshopt(src, times, values, tol, o.player, std::max(4, o.measure_subdivisions));
+  if (!m) return;
+  if (times.size() > c.write.times.size() && c.encoding != Encoding::Float) return;
+  c.encoding = Encoding::Int16;
+  c.meshopt_bits = m->first;
+  set_keys(c, src.interpolation, std::move(times), std::move(values), std::move(m->second));
+}
+
+Candidate compress_linear(const RotationTrack& src, double tol, bool keep_duration,
+                          const CleanOptions& o) {
+  CompressOptions co;
+  co.reduce.tolerance_rad = tol;
+  co.reduce.player = o.player;
+  co.reduce.subdivisions = std::max(4, o.measure_subdivisions);
+  co.reduce.keep_duration = keep_duration;
+  co.mode = o.quantize;
+  co.reduce_keys = o.reduce;
+  CompressedTrack ct = compress_track(src.times, src.values, co);
+  Candidate c;
+  c.encoding = ct.encoding;
+  c.constant = ct.constant;
+  set_keys(c, Interpolation::Linear, ct.times, ct.values, ct.values);
+  if (meshopt_allowed(o)) prefer_meshopt(c, src, tol, o, co.reduce);
+  return c;
+}
+
+Candidate compress_step(const RotationTrack& src, double tol, const CleanOptions& o) {
+  const std::vector<Encoding> order = encodings_to_try(o.quantize);
+  std::optional<Candidate> best;
+  for (Encoding enc : order) {
+    if (best && o.quantize != QuantizeMode::Auto) break;
+    const double merge_tol = o.reduce ? std::max(0.0, tol - quantization_error_bound(enc)) : 0.0;
+    std::vector<float> times;
+    std::vector<glm::quat> values;
+    for (std::size_t k = 0; k < src.times.size(); ++k) {
+      const bool last = k + 1 == src.times.size();  // kept: the animation's duration
+      if (!values.empty() && !last && angle_rad(values.back(), src.values[k]) <= merge_tol)
+        continue;
+      times.push_back(src.times[k]);
+      values.push_back(src.values[k]);
+    }
+    Candidate c;
+    c.encoding = enc;
+    if (enc == Encoding::Float) {
+      set_keys(c, Interpolation::Step, times, values, values);
+    } else {
+      QuantizeOptions qo;
+      qo.tolerance_rad = tol - merge_tol;
+      qo.min_dot = 0.0;  // STEP keys are never blended: no direction to keep
+      auto q = quantize_keys(values, enc, qo);
+      if (!q || step_error(src, times, q->decoded) > tol) continue;
+      set_keys(c, Interpolation::Step, times, q->decoded, q->decoded);
+    }
+    if (!best || encoded_bytes(c.write.times.size(), enc) <
+                     encoded_bytes(best->write.times.size(), best->encoding))
+      best = std::move(c);
+  }
+  if (meshopt_allowed(o)) prefer_meshopt(*best, src, tol, o, ReduceOptions{});
+  return std::move(*best);
+}
+
+bool covers(std::span<const float> times, const Animation& a) {
+  return !times.empty() && times.front() <= a.start && times.back() >= a.end;
+}
+
+// --drop-rest: a constant track whose every key is within tolerance of the node's rest
+// rotation (a geodesic ball under pi / 2 is convex, so the played curve between the keys is
+// too) plays as the rest pose.
+bool at_rest(const RotationTrack& src, const glm::dquat& rest, double tol) {
+  const glm::quat r(rest);
+  for (const glm::quat& q : src.values)
+    if (angle_rad(q, r) > tol) return false;
+  return true;
+}
+
+// Un-drops tracks whose removal would shorten the animation or leave it without channels.
+void keep_duration_and_channels(const Animation& anim, std::vector<Candidate>& cands,
+                                std::span<const RotationTrack> cleaned) {
+  auto any_cover = [&] {
+    for (std::size_t i = 0; i < cands.size(); ++i)
+      if (!cands[i].dropped && covers(cands[i].write.times, anim)) return true;
+    for (const Vec3Channel& t : anim.translations)
+      if (covers(t.track.times, anim)) return true;
+    for (const Vec3Channel& t : anim.scales)
+      if (covers(t.track.times, anim)) return true;
+    return false;
+  };
+  std::size_t remaining = anim.channels.size();
+  for (const Candidate& c : cands) remaining -= c.dropped ? 1 : 0;
+  for (std::size_t i = 0; i < cands.size(); ++i) {
+    if (!cands[i].dropped) continue;
+    if (remaining > 0 && (any_cover() || !covers(cleaned[i].times, anim))) continue;
+    cands[i].dropped = false;  // its constant keys stay; they span what it spanned
+    ++remaining;
+  }
+}
+
+}  // namespace
+
+bool compressible(const RotationTrack& t) {
+  return t.interpolation != Interpolation::CubicSpline && !t.times.empty();
+}
+
+// The source's own storage, when it is no larger than `c` (ties keep the source).
+void Compressor::prefer_stored(std::size_t i, Candidate& c) const {
+  if (i >= stored.size() || !stored[i].usable || c.dropped) return;
+  const StoredTrack& st = stored[i];
+  if (encoded_bytes(st.track.times.size(), st.encoding) >
+      encoded_bytes(c.write.times.size(), c.encoding))
+    return;
+  // Stored integers point the right way but are not unit length: what a player that does
+  // not renormalize adds must fit the tolerance too (on a rig 100 units tall it often does
+  // not).
+  const double tol = c.tolerance_rad;
+  if (max_length_distortion(st.track.values) > tol) return;
+  c = Candidate{};
+  c.write = c.played = st.track;
+  c.encoding = st.encoding;
+  c.tolerance_rad = tol;
+}
+
+// One track compressed within `tol` (its node's tolerance), as the pipeline stores it.
+Candidate Compressor::compress_one(std::size_t i, double tol) const {
+  const RotationTrack& src = cleaned[i];
+  const auto node = static_cast<std::size_t>(anim.rotations[i].node);
+  Candidate c =
+      src.interpolation == Interpolation::Step
+          ? compress_step(src, tol, options)
+          : compress_linear(
+                src, tol, src.times.front() <= anim.start || src.times.back() >= anim.end, options);
+  c.tolerance_rad = tol;
+  prefer_stored(i, c);
+  if (options.drop_rest && c.constant && at_rest(src, skeleton.rest_rotation[node], tol)) {
+    c.dropped = true;
+    const glm::quat rest(skeleton.rest_rotation[node]);
+    set_keys(c, Interpolation::Linear, {src.times.front()}, {rest}, {rest});
+    c.encoding = Encoding::Float;
+    c.meshopt_bits = 0;
+  }
+  return c;
+}
+
+std::vector<Candidate> Compressor::run(std::span<const NodeTolerance> tols) const {
+  std::vector<Candidate> out(cleaned.size());
+  std::vector<std::size_t> shared;  // LINEAR tracks that share one time input
+  std::vector<std::size_t> own;     // tracks compressed on their own
+  for (std::size_t i = 0; i < cleaned.size(); ++i) {
+    const RotationTrack& src = cleaned[i];
+    const int node = anim.rotations[i].node;
+    if (!compressible(src) || node < 0 || static_cast<std::size_t>(node) >= tols.size()) {
+      out[i].write = out[i].played = src;
+    } else if (i < stored.size() && stored[i].keep) {
+      out[i].write = out[i].played = stored[i].track;
+      out[i].encoding = stored[i].encoding;
+    } else if (options.shared_times && src.interpolation == Interpolation::Linear) {
+      shared.push_back(i);
+    } else {
+      own.push_back(i);
+    }
+  }
+  // Tracks are independent: each job takes the next, writing only that track's entry.
+  detail::parallel_items(own.size(), options.jobs, [&](std::size_t k) {
+    const std::size_t i = own[k];
+    out[i] = compress_one(i, tols[static_cast<std::size_t>(anim.rotations[i].node)].angle_rad);
+  });
+  if (!shared.empty()) {
+    run_shared(shared, tols, out);
+  } else if (options.reduce) {
+    share_source_times(out);
+  }
+  if (options.drop_rest) keep_duration_and_channels(anim, out, cleaned);
+  return out;
+}
+
+// Reduced keys carry their own time input (4 bytes a key), while tracks that keep their
+// source keys share one input (the writer stores identical inputs once). Per group of tracks
+// with the same source times, keep a track's every key (quantized the same way) where that
+// is smaller, counting the group's shared input once.
+void Compressor::share_source_times(std::vector<Candidate>& out) const {
+  std::map<std::vector<float>, std::vector<std::size_t>> groups;
+  for (std::size_t i = 0; i < cleaned.size(); ++i)
+    if (out[i].tolerance_rad > 0.0 && !out[i].dropped &&
+        cleaned[i].interpolation == Interpolation::Linear && cleaned[i].times.size() > 2)
+      groups[cleaned[i].times].push_back(i);
+  CleanOptions every_key = options;
+  every_key.reduce = false;
+  for (const auto& [times, members] : groups) {
+    const std::size_t n = times.size();
+    const std::size_t shared_input = 4 * n;
+    bool paid = false;
+    std::size_t gain = 0;
+    std::vector<std::pair<std::size_t, Candidate>> switches;
+    for (std::size_t i : members) {
+      const std::size_t k = out[i].write.times.size();
+      if (k == n) {
+        paid = true;
+        continue;
+      }
+      const std::size_t reduced = encoded_bytes(k, out[i].encoding);  // values + own times
+      if (reduced <= encoded_bytes(n, out[i].encoding) - shared_input) continue;
+      Candidate full = compress_linear(cleaned[i], out[i].tolerance_rad, false, every_key);
+      full.tolerance_rad = out[i].tolerance_rad;
+      prefer_stored(i, full);
+      const std::size_t values = encoded_bytes(n, full.encoding) - shared_input;
+      if (full.write.times.size() != n || values >= reduced) continue;
+      gain += reduced - values;
+      switches.emplace_back(i, std::move(full));
+    }
+    if (!paid && gain <= shared_input) continue;
+    for (auto& [i, c] : switches) out[i] = std::move(c);
+  }
+}
+
+// --shared-times: every LINEAR track played at the union of their key times (exact for a
+// slerp track: its keys' arcs are subdivided, not changed), reduced to one common set.
+void Compressor::run_shared(const std::vector<std::size_t>& idx,
+                            std::span<const NodeTolerance> tols,
+                            std::vector<Candidate>& out) const {
+  std::vector<float> times;
+  for (std::size_t i : idx)
+    times.insert(times.end(), cleaned[i].times.begin(), cleaned[i].times.end());
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  std::vector<std::vector<glm::quat>> sampled(idx.size());
+  std::vector<std::span<const glm::quat>> spans;
+  std::vector<double> reduce_tol;
+  const double room_for = quantization_error_bound(
+      options.quantize == QuantizeMode::Float ? Encoding::Float : Encoding::Int16);
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    for (float t : times) sampled[k].push_back(sample(cleaned[idx[k]], t, Blend::Slerp));
+    spans.emplace_back(sampled[k]);
+    const double tol = tols[static_cast<std::size_t>(anim.rotations[idx[k]].node)].angle_rad;
+    reduce_tol.push_back(std::max(0.0, tol - room_for));
+  }
+  ReduceOptions ro;
+  ro.player = options.player;
+  ro.subdivisions = std::max(4, options.measure_subdivisions);
+  std::vector<float> kept = times;
+  std::vector<std::vector<glm::quat>> values = sampled;
+  if (options.reduce) {
+    SharedReduceResult r = reduce_shared(times, spans, reduce_tol, ro);
+    kept = std::move(r.times);
+    values = std::move(r.values);
+  } else {
+    for (auto& v : values)
+      for (std::size_t k = 1; k < v.size(); ++k)
+        if (glm::dot(v[k - 1], v[k]) < 0.0f) v[k] = -v[k];
+  }
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    const RotationTrack& src = cleaned[idx[k]];
+    const double tol = tols[static_cast<std::size_t>(anim.rotations[idx[k]].node)].angle_rad;
+    QuantizeOptions qo;
+    qo.tolerance_rad = tol;
+    qo.accept = [&](std::span<const glm::quat> decoded) {
+      return max_angle_error(src.times, src.values, kept, decoded, options.player,
+                             ro.subdivisions) +
+                 max_length_distortion(decoded) <=
+             tol;
+    };
+    QuantizedTrack q = choose_encoding(values[k], options.quantize, qo);
+    Candidate& c = out[idx[k]];
+    c.encoding = q.encoding;
+    c.tolerance_rad = tol;
+    set_keys(c, Interpolation::Linear, kept, q.decoded, q.decoded);
+    if (meshopt_allowed(options))
+      if (auto m = try_meshopt(src, kept, values[k], tol, options.player, ro.subdivisions)) {
+        c.encoding = Encoding::Int16;
+        c.meshopt_bits = m->first;
+        c.write.values = values[k];
+        c.played.values = std::move(m->second);
+      }
+  }
+}
+
+// The full pose of `cands` against the source. The final check (grid_hz > 0) also measures
+// local angles: its errors are the report's.
+std::vector<NodeError> Compressor::measure(const std::vector<Candidate>& cands,
+                                           double grid_hz) const {
+  std::vector<const RotationTrack*> ref, cand;
+  for (std::size_t i = 0; i < cands.size(); ++i) {
+    ref.push_back(&reference[i]);
+    cand.push_back(&cands[i].played);
+  }
+  MeasureOptions mo;
+  mo.shell_mm = options.shell_mm;
+  // Refinement only steers (the final check decides): it measures keys and midpoints.
+  mo.subdivisions = grid_hz > 0.0 ? std::max(4, options.measure_subdivisions) : 1;
+  mo.grid_hz = grid_hz;
+  mo.angles = grid_hz > 0.0;
+  mo.jobs = options.jobs;
+  return measure_for_player(skeleton, anim, ref, cand, mo, options.player);
+}
+
+}  // namespace rotclean::detail

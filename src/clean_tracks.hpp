@@ -1,0 +1,61 @@
+// Per-track compression for the compression stage (private to the library): what one rotation
+// track becomes within a local angle tolerance (reduction, STEP merging, quantization, meshopt
+// filter, the source's own storage, --drop-rest), and a Compressor that does it for every track
+// of an animation (in parallel) and measures the full pose of the result.
+#pragma once
+#include <span>
+#include <vector>
+
+#include "clean_compress.hpp"
+#include "rotclean/budget.hpp"
+#include "rotclean/metric.hpp"
+
+namespace rotclean::detail {
+
+// One track as the pipeline would store it.
+struct Candidate {
+  RotationTrack write;   // what the writer stores (meshopt: the keys it filters)
+  RotationTrack played;  // what a player reads
+  Encoding encoding = Encoding::Float;
+  int meshopt_bits = 0;
+  bool constant = false;
+  bool dropped = false;
+  double tolerance_rad = 0.0;
+};
+
+// Whether compression may rewrite the track (LINEAR or STEP, with keys).
+bool compressible(const RotationTrack& t);
+
+struct Compressor {
+  const Skeleton& skeleton;
+  const Animation& anim;
+  std::span<const RotationTrack> cleaned;
+  std::span<const RotationTrack> reference;
+  std::span<const StoredTrack> stored;
+  const CleanOptions& options;
+
+  // The source's own storage, when it is no larger than `c` (ties keep the source).
+  void prefer_stored(std::size_t i, Candidate& c) const;
+
+  // One track compressed within `tol` (its node's tolerance), as the pipeline stores it.
+  Candidate compress_one(std::size_t i, double tol) const;
+
+  std::vector<Candidate> run(std::span<const NodeTolerance> tols) const;
+
+  // Reduced keys carry their own time input (4 bytes a key), while tracks that keep their
+  // source keys share one input (the writer stores identical inputs once). Per group of tracks
+  // with the same source times, keep a track's every key (quantized the same way) where that
+  // is smaller, counting the group's shared input once.
+  void share_source_times(std::vector<Candidate>& out) const;
+
+  // --shared-times: every LINEAR track played at the union of their key times (exact for a
+  // slerp track: its keys' arcs are subdivided, not changed), reduced to one common set.
+  void run_shared(const std::vector<std::size_t>& idx, std::span<const NodeTolerance> tols,
+                  std::vector<Candidate>& out) const;
+
+  // The full pose of `cands` against the source. The final check (grid_hz > 0) also measures
+  // local angles: its errors are the report's.
+  std::vector<NodeError> measure(const std::vector<Candidate>& cands, double grid_hz) const;
+};
+
+}  // namespace rotclean::detail
