@@ -277,7 +277,10 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
   // error, a split that gives their share to the others. The pass that stores less is kept.
   Pass pass = refine_pass(skeleton, bo, bound, comp);
   int evaluations = pass.evaluations;
-  if (options.reduce || options.quantize == QuantizeMode::Auto) {
+  // Both reallocations compress single tracks on their own, which --shared-times does not.
+  const bool reallocate =
+      !options.shared_times && (options.reduce || options.quantize == QuantizeMode::Auto);
+  if (reallocate) {
     bo.weight = donor_weights(comp, pass, n);
     if (!bo.weight.empty()) {
       Pass weighted = refine_pass(skeleton, bo, bound, comp);
@@ -290,7 +293,7 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
     }
   }
 
-  evaluations += promote(comp, bound, pass);
+  if (reallocate) evaluations += promote(comp, bound, pass);
 
   // The final check: the full pose on the dense grid and at 1 kHz.
   AnimationOutcome outcome;
