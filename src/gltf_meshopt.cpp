@@ -163,6 +163,28 @@ MeshoptView parse_meshopt_view(const json& view, std::span<const std::size_t> bu
   return d;
 }
 
+namespace {
+
+// The filter's decode step, in place, as a player runs it after decompressing.
+void apply_decode_filter(std::vector<std::uint8_t>& out, std::size_t count, std::size_t stride,
+                         MeshoptFilter filter) {
+  switch (filter) {
+    case MeshoptFilter::None:
+      break;
+    case MeshoptFilter::Octahedral:
+      meshopt_decodeFilterOct(out.data(), count, stride);
+      break;
+    case MeshoptFilter::Quaternion:
+      meshopt_decodeFilterQuat(out.data(), count, stride);
+      break;
+    case MeshoptFilter::Exponential:
+      meshopt_decodeFilterExp(out.data(), count, stride);
+      break;
+  }
+}
+
+}  // namespace
+
 std::vector<std::uint8_t> meshopt_decode(const MeshoptView& d,
                                          std::span<const std::uint8_t> compressed) {
   if (compressed.size() != d.byte_length)
@@ -193,19 +215,14 @@ std::vector<std::uint8_t> meshopt_decode(const MeshoptView& d,
     bad(std::string("EXT_meshopt_compression ") + to_string(d.mode) +
         " data does not decode (libmeshoptimizer error " + std::to_string(rc) +
         (rc == -2 ? ": truncated or too short)" : ": not a valid version 0 stream)"));
-  switch (d.filter) {
-    case MeshoptFilter::None:
-      break;
-    case MeshoptFilter::Octahedral:
-      meshopt_decodeFilterOct(out.data(), d.count, d.byte_stride);
-      break;
-    case MeshoptFilter::Quaternion:
-      meshopt_decodeFilterQuat(out.data(), d.count, d.byte_stride);
-      break;
-    case MeshoptFilter::Exponential:
-      meshopt_decodeFilterExp(out.data(), d.count, d.byte_stride);
-      break;
-  }
+  apply_decode_filter(out, d.count, d.byte_stride, d.filter);
+  return out;
+}
+
+std::vector<std::uint8_t> meshopt_unfiltered(std::span<const std::uint8_t> data, std::size_t stride,
+                                             MeshoptFilter filter) {
+  std::vector<std::uint8_t> out(data.begin(), data.end());
+  if (stride > 0) apply_decode_filter(out, out.size() / stride, stride, filter);
   return out;
 }
 

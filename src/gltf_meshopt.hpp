@@ -60,4 +60,9 @@ std::vector<std::uint8_t> meshopt_decode(const MeshoptView& desc,
 std::vector<std::uint8_t> meshopt_encode_attributes(std::span<const std::uint8_t> data,
                                                     std::size_t stride);
 
+// What a player reads from `data` stored with `filter`: the filter's decode step applied (for
+// None, the data itself). A view written plain instead of compressed holds these bytes.
+std::vector<std::uint8_t> meshopt_unfiltered(std::span<const std::uint8_t> data, std::size_t stride,
+                                             MeshoptFilter filter);
+
 }  // namespace rotclean::detail

@@ -608,6 +608,13 @@ struct Builder {
         views.push_back(std::move(v));
       }
     }
+    auto put_plain = [&](std::span<const std::uint8_t> bytes) {
+      while (bin.size() % 4) bin.push_back(0);
+      json v = {{"buffer", 0}, {"byteLength", bytes.size()}};
+      if (!bin.empty()) v["byteOffset"] = bin.size();
+      bin.insert(bin.end(), bytes.begin(), bytes.end());
+      views.push_back(std::move(v));
+    };
     for (NewView& nv : new_views) {
       const std::vector<std::uint8_t>& bytes = nv.bytes;
       if (nv.meshopt_stride > 0) {
@@ -616,6 +623,12 @@ struct Builder {
           compressed = detail::meshopt_encode_attributes(bytes, nv.meshopt_stride);
         } catch (const detail::MeshoptError& e) {
           internal(e.what());
+        }
+        // A stream pays a header and a tail: a view it does not make smaller is stored plain,
+        // as the bytes a player reads after decoding (a filtered view's decoded shorts).
+        if (compressed.size() >= bytes.size()) {
+          put_plain(detail::meshopt_unfiltered(bytes, nv.meshopt_stride, nv.filter));
+          continue;
         }
         json e = {{"buffer", 0},
                   {"byteLength", compressed.size()},
@@ -629,11 +642,7 @@ struct Builder {
         views.push_back(std::move(v));
         continue;
       }
-      while (bin.size() % 4) bin.push_back(0);
-      json v = {{"buffer", 0}, {"byteLength", bytes.size()}};
-      if (!bin.empty()) v["byteOffset"] = bin.size();
-      bin.insert(bin.end(), bytes.begin(), bytes.end());
-      views.push_back(std::move(v));
+      put_plain(bytes);
     }
     if (views.empty())
       j.erase("bufferViews");

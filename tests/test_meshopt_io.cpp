@@ -367,6 +367,38 @@ TEST(MeshoptWriteEncodings, NothingCompressedLeftDropsTheExtension) {
               back.animations[2].rotations[5].track.values);
 }
 
+// A view meshopt would not make smaller (a stream pays a header and a tail) is written plain, as
+// the bytes a player reads after decoding: RiggedSimple's few keys come out without the
+// extension, with the very keys the filter would have decoded to.
+TEST(MeshoptWriteEncodings, ViewsTheStreamWouldNotShrinkAreStoredPlain) {
+  TempDir tmp;
+  Document doc = load(testdata("RiggedSimple/RiggedSimple.glb"));
+  use_filter(doc, kBits);
+  write(doc, tmp / "small.glb", WriteOptions{.meshopt = true});
+  const std::vector<std::uint8_t> bytes = read_bytes(tmp / "small.glb");
+  EXPECT_EQ(std::string(bytes.begin(), bytes.end()).find(kExt), std::string::npos);
+  EXPECT_EQ(validate(tmp / "small.glb").errors, 0);
+  const Document back = load(tmp / "small.glb");
+  for (std::size_t r = 0; r < doc.animations[0].rotations.size(); ++r) {
+    const RotationTrack& t = doc.animations[0].rotations[r].track;
+    EXPECT_TRUE(back.animations[0].rotations[r].track.values ==
+                meshopt_quat_roundtrip(t.values, kBits))
+        << "rotation " << r;
+  }
+  // And the filter's decode step alone is what the player reads.
+  const std::vector<glm::quat> keys = doc.animations[0].rotations[0].track.values;
+  const std::vector<std::int16_t> filtered = meshopt_quat_encode(keys, kBits);
+  std::vector<std::uint8_t> raw(filtered.size() * 2);
+  std::memcpy(raw.data(), filtered.data(), raw.size());
+  const std::vector<std::uint8_t> plain =
+      detail::meshopt_unfiltered(raw, 8, detail::MeshoptFilter::Quaternion);
+  std::vector<std::int16_t> shorts(plain.size() / 2);
+  std::memcpy(shorts.data(), plain.data(), plain.size());
+  const std::vector<glm::quat> decoded = meshopt_quat_decode(filtered);
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    EXPECT_EQ(std::max(shorts[4 * k + 3] / 32767.0f, -1.0f), decoded[k].w) << k;
+}
+
 // ---- reading a peer's file --------------------------------------------------------------------
 
 const Node* by_name(const Document& d, const std::string& name) {
