@@ -6,10 +6,12 @@
 // child's peak memory must stay within the malformed suite's budget. Inputs are generated here
 // (nothing multi-megabyte is committed).
 #include <gtest/gtest.h>
-#include <malloc.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstring>
+#include <functional>
 
 #include "gltf_builder.hpp"
 #include "robust_gltf.hpp"
@@ -131,7 +133,8 @@ TEST(Limits, HugeArraysOfTinyObjectsAreRefusedBeforeTheyAreBuilt) {
   // 1 million primitives in one mesh (17 MB): ~870 MB in tinygltf; the nested array is costed.
   j = b.json;
   j["meshes"] = json::array({{{"primitives", json::array()}}});
-  for (int i = 0; i < 1000000; ++i) j["meshes"][0]["primitives"].push_back({{"attributes", json::object()}});
+  for (int i = 0; i < 1000000; ++i)
+    j["meshes"][0]["primitives"].push_back({{"attributes", json::object()}});
   expect_refused(pack_glb_text(j.dump(), b.bin), "prims.glb",
                  "its 1 meshes (with 1000000 primitives) and the rest of its JSON");
   // 100,000 nodes in a 1 MB file are within the limit.
@@ -236,29 +239,40 @@ struct CliCase {
   std::string what;
 };
 
-// Writes case `k` (of kCliCases) into `dir` and frees its bytes: a child forked from a parent
-// holding them would count them in its peak RSS.
+// Runs `make` in a child process and waits for it: the big inputs a test writes must never
+// live in this process, whose size a CLI child forked from it counts in its own peak RSS (exec
+// keeps the high-water mark; under ASan freed memory also stays in quarantine).
+void in_child(const std::function<void()>& make) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    make();
+    ::_exit(0);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the input was not written";
+}
+
+// Writes case `k` (of kCliCases) into `dir`, from a child process (see in_child).
 constexpr int kCliCases = 4;
 CliCase write_cli_case(int k, const fs::path& dir) {
-  const Built b = good();
-  CliCase c;
-  Bytes bytes;
-  if (k < 2) {
-    c = {k == 0 ? "deep.glb" : "deep.gltf", 0, "nesting limit of 512"};
-    bytes = with_member(b, "\"extras\":" + nested_arrays(100000), k == 0);
-  } else if (k == 2) {
-    c = {"objects.glb", 0, "rotclean's limit"};
-    std::string many = "[{}";
-    for (int i = 1; i < 10000000; ++i) many += ",{}";
-    bytes = with_member(b, "\"extensions\":{\"x\":" + many + "]}", true);
-  } else {
-    c = {"sparse.glb", 0, "rotclean's limit"};
-    bytes = to_glb(sparse_only(2147483647));
-  }
-  c.size = bytes.size();
-  write_bytes(dir / c.file, bytes);
-  Bytes().swap(bytes);
-  ::malloc_trim(0);
+  static const char* const kFiles[] = {"deep.glb", "deep.gltf", "objects.glb", "sparse.glb"};
+  CliCase c{kFiles[k], 0, k < 2 ? "nesting limit of 512" : "rotclean's limit"};
+  in_child([&] {
+    const Built b = good();
+    Bytes bytes;
+    if (k < 2) {
+      bytes = with_member(b, "\"extras\":" + nested_arrays(100000), k == 0);
+    } else if (k == 2) {
+      std::string many = "[{}";
+      for (int i = 1; i < 10000000; ++i) many += ",{}";
+      bytes = with_member(b, "\"extensions\":{\"x\":" + many + "]}", true);
+    } else {
+      bytes = to_glb(sparse_only(2147483647));
+    }
+    write_bytes(dir / c.file, bytes);
+  });
+  c.size = fs::file_size(dir / c.file);
   return c;
 }
 
@@ -292,15 +306,12 @@ TEST(Limits, LongStringsCostMemoryInProportion) {
   // A 16 MB name is read, cleaned and kept, within the malformed suite's memory budget (a fixed
   // allowance plus 8 times the file): strings cost a small multiple of their size.
   TempDir dir;
-  std::size_t size = 0;
-  {
+  in_child([&] {
     Built b = good();
     b.json["nodes"][2]["name"] = std::string(16 << 20, 'x');
-    const Bytes bytes = to_glb(b);
-    size = bytes.size();
-    write_bytes(dir / "name.glb", bytes);
-  }
-  ::malloc_trim(0);
+    write_bytes(dir / "name.glb", to_glb(b));
+  });
+  const std::size_t size = fs::file_size(dir / "name.glb");
   const fs::path out = dir / "out.glb";
   ChildResult r =
       run_child({cli_path().string(), "clean", (dir / "name.glb").string(), "-o", out.string()});
