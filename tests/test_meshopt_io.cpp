@@ -368,15 +368,29 @@ TEST(MeshoptWriteEncodings, NothingCompressedLeftDropsTheExtension) {
 }
 
 // A view meshopt would not make smaller (a stream pays a header and a tail) is written plain, as
-// the bytes a player reads after decoding: RiggedSimple's few keys come out without the
-// extension, with the very keys the filter would have decoded to.
+// the bytes a player reads after decoding: RiggedSimple's few rotation keys come out plain, with
+// the very keys the filter would have decoded to (cut to two keys each here), while its 100-key
+// translation stays compressed; every compressed view is smaller than its data.
 TEST(MeshoptWriteEncodings, ViewsTheStreamWouldNotShrinkAreStoredPlain) {
   TempDir tmp;
   Document doc = load(testdata("RiggedSimple/RiggedSimple.glb"));
   use_filter(doc, kBits);
+  for (RotationChannel& r : doc.animations[0].rotations) {  // two keys: 16 bytes of shorts
+    r.track.times.resize(2);
+    r.track.values.resize(2);
+  }
   write(doc, tmp / "small.glb", WriteOptions{.meshopt = true});
-  const std::vector<std::uint8_t> bytes = read_bytes(tmp / "small.glb");
-  EXPECT_EQ(std::string(bytes.begin(), bytes.end()).find(kExt), std::string::npos);
+  const json j = read_glb(tmp / "small.glb").j;
+  std::size_t compressed = 0, quaternion = 0;
+  for (const json& v : j["bufferViews"]) {
+    if (!v.contains("extensions")) continue;
+    const json& e = v["extensions"][kExt];
+    EXPECT_LT(e["byteLength"].get<std::size_t>(), v["byteLength"].get<std::size_t>()) << v;
+    ++compressed;
+    if (e.value("filter", std::string()) == "QUATERNION") ++quaternion;
+  }
+  EXPECT_GE(compressed, 1u);  // the translation
+  EXPECT_EQ(quaternion, 0u);  // the rotations: a handful of keys each
   EXPECT_EQ(validate(tmp / "small.glb").errors, 0);
   const Document back = load(tmp / "small.glb");
   for (std::size_t r = 0; r < doc.animations[0].rotations.size(); ++r) {
