@@ -28,6 +28,7 @@ constexpr double kFinalGridHz = 1000;  // the final check also samples on a 1 kH
 constexpr int kTightenRounds = 4;
 constexpr int kLoosenRounds = 2;
 constexpr std::size_t kPromotions = 4;
+constexpr double kMinTakerGain = 2.5;  // weighted over equal split tolerance, for some taker
 constexpr double kHuge = 1e30;
 // The metric the budget mark was measured with: 2 plays decoded keys as three.js does (length
 // errors count). Files marked under an older metric are compressed again, not kept.
@@ -175,6 +176,21 @@ std::vector<double> donor_weights(const Compressor& comp, const Pass& pass, std:
   return w;
 }
 
+// The largest factor by which the weighted split raises an animated, full-weight node's
+// tolerance over the equal split.
+double max_taker_gain(const Skeleton& skeleton, const BudgetOptions& weighted) {
+  BudgetOptions equal = weighted;
+  equal.weight.clear();
+  const std::vector<NodeTolerance> a = split_budget(skeleton, equal);
+  const std::vector<NodeTolerance> b = split_budget(skeleton, weighted);
+  double gain = 1.0;
+  for (std::size_t v = 0; v < a.size() && v < weighted.weight.size(); ++v)
+    if (weighted.weight[v] >= 1.0 && v < weighted.animated.size() && weighted.animated[v] &&
+        a[v].angle_rad > 0.0)
+      gain = std::max(gain, b[v].angle_rad / a[v].angle_rad);
+  return gain;
+}
+
 // Greedy upgrades after the passes, where the shares still leave bytes on the table: a track
 // whose bytes fall when its tolerance doubles (a float track just under the 16-bit step, say)
 // gets that tolerance alone if the full pose still holds within kTarget of every bound. Tried in
@@ -282,6 +298,9 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
       !options.shared_times && (options.reduce || options.quantize == QuantizeMode::Auto);
   if (reallocate) {
     bo.weight = donor_weights(comp, pass, n);
+    // The second pass costs as much as the first: run it only where the weights at least
+    // double some taker's share (below that it bought nothing on any rig tried).
+    if (!bo.weight.empty() && max_taker_gain(skeleton, bo) < kMinTakerGain) bo.weight.clear();
     if (!bo.weight.empty()) {
       Pass weighted = refine_pass(skeleton, bo, bound, comp);
       evaluations += weighted.evaluations;
