@@ -230,11 +230,7 @@ std::string diff_svg(const DiffResult& r, const SvgOptions& options) {
   const double height = top + std::max(left_h, right_h) + 10;
 
   std::ostringstream o;
-  o << "<?xml version='1.0' encoding='UTF-8'?>\n"
-    << "<svg xmlns='http://www.w3.org/2000/svg' width='" << num(width, 0) << "' height='"
-    << num(height, 0) << "' viewBox='0 0 " << num(width, 0) << ' ' << num(height, 0)
-    << "' font-family='DejaVu Sans, Arial, sans-serif'>\n"
-    << "<rect width='100%' height='100%' fill='white'/>\n";
+  svg_open(o, width, height);
   std::string title = "rotclean diff: " + r.file_a;
   if (r.two_files) title += "  vs  " + r.file_b;
   o << "<text x='20' y='28' font-size='18' font-weight='bold'>" << esc(title) << "</text>\n";

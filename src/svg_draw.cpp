@@ -49,6 +49,14 @@ std::string general(double v) {
   return buf;
 }
 
+void svg_open(std::ostringstream& o, double width, double height) {
+  o << "<?xml version='1.0' encoding='UTF-8'?>\n"
+    << "<svg xmlns='http://www.w3.org/2000/svg' width='" << num(width, 0) << "' height='"
+    << num(height, 0) << "' viewBox='0 0 " << num(width, 0) << ' ' << num(height, 0)
+    << "' font-family='DejaVu Sans, Arial, sans-serif'>\n"
+    << "<rect width='100%' height='100%' fill='white'/>\n";
+}
+
 // A "nice" tick step (1, 2 or 5 times a power of ten) giving about `count` ticks over `range`.
 double nice_step(double range, int count) {
   if (!(range > 0.0)) return 1.0;

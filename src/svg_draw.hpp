@@ -12,6 +12,10 @@ std::string esc(const std::string& s);                     // XML text / attribu
 std::string shorten(const std::string& s, std::size_t n);  // at most n characters, "~" cut
 std::string num(double v, int decimals = 1);               // fixed decimals
 std::string general(double v);                             // %.4g
+
+// The XML declaration, the <svg> element (width x height, same viewBox, the font) and a white
+// background: how every picture rotclean draws begins.
+void svg_open(std::ostringstream& o, double width, double height);
 // A "nice" tick step (1, 2 or 5 times a power of ten) giving about `count` ticks over `range`.
 double nice_step(double range, int count);
 

@@ -56,11 +56,7 @@ std::string sweep_svg(const SweepResult& r, const SweepSvgOptions& options) {
   const double width = 900, height = 560;
   const Box box{90, 90, 760, 390};
   std::ostringstream o;
-  o << "<?xml version='1.0' encoding='UTF-8'?>\n"
-    << "<svg xmlns='http://www.w3.org/2000/svg' width='" << num(width, 0) << "' height='"
-    << num(height, 0) << "' viewBox='0 0 " << num(width, 0) << ' ' << num(height, 0)
-    << "' font-family='DejaVu Sans, Arial, sans-serif'>\n"
-    << "<rect width='100%' height='100%' fill='white'/>\n";
+  svg_open(o, width, height);
   const std::string title = options.title.empty() ? "rotclean sweep: " + r.input : options.title;
   o << "<text x='20' y='28' font-size='18' font-weight='bold'>" << esc(shorten(title, 90))
     << "</text>\n";
