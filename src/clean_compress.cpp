@@ -287,7 +287,8 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
       bo.animated[static_cast<std::size_t>(node)] = true;
   }
   const std::vector<double> bound = node_bounds_mm(n, options.max_error_mm, node_error_mm);
-  const Compressor comp{skeleton, anim, cleaned, reference, stored, options};
+  std::vector<CompressMemo> memos(cleaned.size());
+  const Compressor comp{skeleton, anim, cleaned, reference, stored, options, memos};
 
   // The equal split first; then, if some tracks store no fewer bytes with a quarter of their
   // error, a split that gives their share to the others. The pass that stores less is kept.

@@ -13,6 +13,7 @@
 
 #include "parallel.hpp"
 #include "rotclean/budget.hpp"
+#include "rotclean/compress_memo.hpp"
 #include "rotclean/meshopt_quat.hpp"
 #include "rotclean/metric.hpp"
 #include "rotclean/playback.hpp"
@@ -115,7 +116,7 @@ void prefer_meshopt(Candidate& c, const RotationTrack& src, double tol, const Cl
 }
 
 Candidate compress_linear(const RotationTrack& src, double tol, bool keep_duration,
-                          const CleanOptions& o) {
+                          const CleanOptions& o, CompressMemo* memo) {
   CompressOptions co;
   co.reduce.tolerance_rad = tol;
   co.reduce.player = o.player;
@@ -123,6 +124,7 @@ Candidate compress_linear(const RotationTrack& src, double tol, bool keep_durati
   co.reduce.keep_duration = keep_duration;
   co.mode = o.quantize;
   co.reduce_keys = o.reduce;
+  co.memo = memo;
   CompressedTrack ct = compress_track(src.times, src.values, co);
   Candidate c;
   c.encoding = ct.encoding;
@@ -231,11 +233,11 @@ void Compressor::prefer_stored(std::size_t i, Candidate& c) const {
 Candidate Compressor::compress_one(std::size_t i, double tol) const {
   const RotationTrack& src = cleaned[i];
   const auto node = static_cast<std::size_t>(anim.rotations[i].node);
-  Candidate c =
-      src.interpolation == Interpolation::Step
-          ? compress_step(src, tol, options)
-          : compress_linear(
-                src, tol, src.times.front() <= anim.start || src.times.back() >= anim.end, options);
+  Candidate c = src.interpolation == Interpolation::Step
+                    ? compress_step(src, tol, options)
+                    : compress_linear(
+                          src, tol, src.times.front() <= anim.start || src.times.back() >= anim.end,
+                          options, i < memos.size() ? &memos[i] : nullptr);
   c.tolerance_rad = tol;
   prefer_stored(i, c);
   if (options.drop_rest && c.constant && at_rest(src, skeleton.rest_rotation[node], tol)) {
@@ -306,7 +308,8 @@ void Compressor::share_source_times(std::vector<Candidate>& out) const {
       }
       const std::size_t reduced = encoded_bytes(k, out[i].encoding);  // values + own times
       if (reduced <= encoded_bytes(n, out[i].encoding) - shared_input) continue;
-      Candidate full = compress_linear(cleaned[i], out[i].tolerance_rad, false, every_key);
+      Candidate full = compress_linear(cleaned[i], out[i].tolerance_rad, false, every_key,
+                                       i < memos.size() ? &memos[i] : nullptr);
       full.tolerance_rad = out[i].tolerance_rad;
       prefer_stored(i, full);
       const std::size_t values = encoded_bytes(n, full.encoding) - shared_input;

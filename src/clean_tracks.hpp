@@ -8,6 +8,7 @@
 
 #include "clean_compress.hpp"
 #include "rotclean/budget.hpp"
+#include "rotclean/compress_memo.hpp"
 #include "rotclean/metric.hpp"
 
 namespace rotclean::detail {
@@ -33,6 +34,9 @@ struct Compressor {
   std::span<const RotationTrack> reference;
   std::span<const StoredTrack> stored;
   const CleanOptions& options;
+  // One per track (compress_memo.hpp): compress_one's earlier results at other tolerances.
+  // Track i's memo is only touched by the job compressing track i.
+  std::span<CompressMemo> memos;
 
   // The source's own storage, when it is no larger than `c` (ties keep the source).
   void prefer_stored(std::size_t i, Candidate& c) const;

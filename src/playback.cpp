@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "rotclean/sample.hpp"
+#include "small_trig.hpp"
 
 namespace rotclean {
 
@@ -17,7 +18,7 @@ ThreeArc::ThreeArc(const glm::dquat& from, const glm::dquat& to) : a(from), b(to
   lerp = !(sqr_sin > std::numeric_limits<double>::epsilon());
   if (!lerp) {
     sin_len = std::sqrt(sqr_sin);
-    len = std::atan2(sin_len, cos * dir);
+    len = reduce_detail::atan2_small(sin_len, cos * dir);
   }
 }
 
@@ -26,8 +27,8 @@ glm::dquat ThreeArc::at(double t) const {
   if (t == 1.0) return b;
   double s = 1.0 - t;
   if (!lerp) {
-    s = std::sin(s * len) / sin_len;
-    t = std::sin(t * len) / sin_len;
+    s = reduce_detail::sin_small(s * len) / sin_len;
+    t = reduce_detail::sin_small(t * len) / sin_len;
   }
   const double t_dir = t * dir;
   glm::dquat r(a.w * s + b.w * t_dir, a.x * s + b.x * t_dir, a.y * s + b.y * t_dir,

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 
+#include "quantize_search.hpp"
 #include "reduce_math.hpp"
 #include "rotclean/playback.hpp"
 
@@ -137,8 +138,10 @@ std::vector<Encoding> encodings_to_try(QuantizeMode mode) {
   return {Encoding::Float};
 }
 
-std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, Encoding encoding,
-                                            const QuantizeOptions& options) {
+std::optional<QuantizedTrack> detail::quantize_search(std::span<const glm::quat> values,
+                                                      Encoding encoding,
+                                                      const QuantizeOptions& options,
+                                                      double& failed_angle) {
   if (encoding == Encoding::Float) return std::nullopt;
   const int scale = encoding == Encoding::Int16 ? 32767 : 127;
   // Bytes are coarse enough that a code one step past floor / ceil is sometimes the only one
@@ -156,7 +159,10 @@ std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, E
     const double sign = k == 0 || glm::dot(prev_src, src) >= 0.0 ? 1.0 : -1.0;
     const glm::dquat* prev = k > 0 ? &prev_dec : nullptr;
     const KeyCode best = search.best(src, prev, sign, extra);
-    if (!(best.angle <= options.tolerance_rad)) return std::nullopt;
+    if (!(best.angle <= options.tolerance_rad)) {
+      failed_angle = best.angle;
+      return std::nullopt;
+    }
     out.max_angle_rad = std::max(out.max_angle_rad, best.angle);
     out.max_length_error = std::max(out.max_length_error, best.len_err);
     for (int i = 0; i < 4; ++i) out.codes.push_back(static_cast<std::int16_t>(best.code[i]));
@@ -164,7 +170,14 @@ std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, E
     prev_src = src;
     prev_dec = best.decoded;
   }
-  if (options.accept && !options.accept(out.decoded)) return std::nullopt;
+  return out;
+}
+
+std::optional<QuantizedTrack> quantize_keys(std::span<const glm::quat> values, Encoding encoding,
+                                            const QuantizeOptions& options) {
+  double failed = 0.0;
+  std::optional<QuantizedTrack> out = detail::quantize_search(values, encoding, options, failed);
+  if (out && options.accept && !options.accept(out->decoded)) return std::nullopt;
   return out;
 }
 
@@ -187,60 +200,6 @@ QuantizedTrack choose_encoding(std::span<const glm::quat> values, QuantizeMode m
 std::size_t encoded_bytes(std::size_t keys, Encoding encoding) {
   const std::size_t value = encoding == Encoding::Int8 ? 4 : encoding == Encoding::Int16 ? 8 : 16;
   return keys * (4 + value);
-}
-
-CompressedTrack compress_track(std::span<const float> times, std::span<const glm::quat> values,
-                               const CompressOptions& options) {
-  const double budget = options.reduce.tolerance_rad;
-  const Player player = options.reduce.player;
-  const int sub = options.reduce.subdivisions;
-  const std::vector<Encoding> candidates = encodings_to_try(options.mode);
-  std::optional<CompressedTrack> best;
-  for (Encoding enc : candidates) {
-    // A forced mode stops at the first encoding that fits; Auto compares them all.
-    if (best && options.mode != QuantizeMode::Auto) break;
-    // Reduction leaves room for the encoding's worst case; a budget below it still lets the
-    // encoding try every key unreduced (the code search often does better than its bound).
-    const double bound = quantization_error_bound(enc);
-    ReduceResult r;
-    if (options.reduce_keys) {
-      ReduceOptions ro = options.reduce;
-      ro.tolerance_rad = std::max(0.0, budget - bound);
-      r = reduce(times, values, ro);
-    } else {
-      r.times.assign(times.begin(), times.end());
-      r.values.assign(values.begin(), values.end());
-      for (std::size_t k = 1; k < r.values.size(); ++k)
-        if (glm::dot(r.values[k - 1], r.values[k]) < 0.0f) r.values[k] = -r.values[k];
-    }
-    CompressedTrack c;
-    c.constant = r.constant;
-    c.inserted = r.inserted;
-    if (enc == Encoding::Float) {
-      c.values = r.values;
-      // reduce measured exactly this (same grid, same keys); kept-every-key tracks were not.
-      c.max_angle_rad = options.reduce_keys
-                            ? r.max_angle_rad
-                            : max_angle_error(times, values, r.times, r.values, player, sub);
-    } else {
-      QuantizeOptions qo;
-      qo.tolerance_rad = budget;
-      // What a player that does not renormalize adds (playback.hpp) counts in the budget.
-      qo.accept = [&](std::span<const glm::quat> decoded) {
-        c.max_angle_rad = max_angle_error(times, values, r.times, decoded, player, sub);
-        return c.max_angle_rad + max_length_distortion(decoded) <= budget;
-      };
-      auto q = quantize_keys(r.values, enc, qo);
-      if (!q) continue;
-      c.values = std::move(q->decoded);
-      c.codes = std::move(q->codes);
-    }
-    c.encoding = enc;
-    c.times = std::move(r.times);
-    c.bytes = encoded_bytes(c.times.size(), enc);
-    if (!best || c.bytes < best->bytes) best = std::move(c);
-  }
-  return std::move(*best);  // Float always yields a candidate
 }
 
 }  // namespace rotclean

@@ -96,8 +96,8 @@ class Feasibility {
     glm::dquat r = inv_ * source;
     if (r.w < 0.0) r = -r;
     const glm::dvec3 v(r.x, r.y, r.z);
-    const double s = glm::length(v);        // sin(rho): r is a unit quaternion
-    const double rho = std::atan2(s, r.w);  // half angle from the start, in [0, pi/2]
+    const double s = glm::length(v);         // sin(rho): r is a unit quaternion
+    const double rho = atan2_small(s, r.w);  // half angle from the start, in [0, pi/2]
     if (rho > rho_limit_ * (1.0 + kMargin) + kTiny) return false;
     const double tau = t - t0_;
     if (s > sin_tol_h_) {
@@ -112,7 +112,7 @@ class Feasibility {
     if (constant_speed_ && tau > 0.0) {
       const double reach = rho + tol_h_;
       if (reach < 0.5 * kPi - 1e-6) {
-        const double stretch = reach > 1e-8 ? reach / std::sin(reach) : 1.0;
+        const double stretch = reach > 1e-8 ? reach / sin_small(reach) : 1.0;
         const double radius = (stretch * tol_h_ * (1.0 + kMargin) + kTiny) / tau;
         const glm::dvec3 center = s > 0.0 ? (v / s) * (rho / tau) : glm::dvec3(0.0);
         if (!velocity_.add(center, radius)) return false;
@@ -229,11 +229,13 @@ struct TrackSearch {
 
 // Breadth-first search over keys: the shortest path from the first to the last key over
 // segments admissible for every track, pruned by each track's Feasibility. Returns the kept key
-// indices.
+// indices; empty when options.max_keys is set and the path needs more keys (nodes leave the
+// queue in order of depth, so once one is too deep to end within the limit, all are).
 std::vector<std::size_t> shortest_path(const Augmented& src, const std::vector<TrackSearch>& tracks,
                                        const ReduceOptions& options, std::size_t& tested) {
   const std::size_t n = src.times.size();
   std::vector<std::size_t> parent(n, ReduceResult::npos);
+  std::vector<std::size_t> depth(options.max_keys > 0 ? n : 0, 0);  // segments from key 0
   std::vector<std::size_t> hint(n * tracks.size(), 0);
   parent[0] = 0;
   std::deque<std::size_t> queue{0};
@@ -247,6 +249,7 @@ std::vector<std::size_t> shortest_path(const Augmented& src, const std::vector<T
   while (!queue.empty() && parent[n - 1] == ReduceResult::npos) {
     const std::size_t i = queue.front();
     queue.pop_front();
+    if (options.max_keys > 0 && depth[i] + 2 > options.max_keys) return {};
     feasible.clear();
     for (std::size_t c = 0; c < tracks.size(); ++c)
       feasible.emplace_back(src.keys[c][i], src.times[i], tracks[c].tolerance, options.min_dot,
@@ -268,6 +271,7 @@ std::vector<std::size_t> shortest_path(const Augmented& src, const std::vector<T
           ok = checkers[c].admissible(i, j, hint[i * tracks.size() + c]);
         if (ok) {
           parent[j] = i;
+          if (!depth.empty()) depth[j] = depth[i] + 1;
           queue.push_back(j);
           if (j == n - 1) break;
         }
@@ -343,12 +347,18 @@ ReduceResult reduce(std::span<const float> times, std::span<const glm::quat> val
     emit(0, constant_value, n == 1 ? src.source_index[0] : ReduceResult::npos);
     if (options.keep_duration && n > 1) emit(n - 1, constant_value, ReduceResult::npos);
   } else {
-    for (std::size_t k : shortest_path(src, tracks, options, result.segments_tested))
-      emit(k, src.keys[0][k], src.source_index[k]);
+    const std::vector<std::size_t> path =
+        shortest_path(src, tracks, options, result.segments_tested);
+    if (path.empty()) {
+      result.gave_up = true;
+      return result;
+    }
+    for (std::size_t k : path) emit(k, src.keys[0][k], src.source_index[k]);
   }
   make_signs_continuous(result.values);
-  result.max_angle_rad =
-      max_angle_error(src_t, src_q, result.times, result.values, options.player, sub);
+  if (options.measure)
+    result.max_angle_rad =
+        max_angle_error(src_t, src_q, result.times, result.values, options.player, sub);
   return result;
 }
 
@@ -371,6 +381,7 @@ SharedReduceResult reduce_shared(std::span<const float> times,
   }
   ReduceOptions opts = options;
   opts.check = nullptr;  // per-point checks are per track; not used for shared times
+  opts.max_keys = 0;
   const std::vector<std::size_t> path =
       src.times.size() == 1 ? std::vector<std::size_t>{0}
                             : shortest_path(src, search, opts, result.segments_tested);
@@ -436,7 +447,7 @@ struct WorstAngle {
       ss = s2;
     }
   }
-  double angle() const { return dd == 0.0 ? 0.0 : 4.0 * std::atan2(std::sqrt(dd), std::sqrt(ss)); }
+  double angle() const { return dd == 0.0 ? 0.0 : 4.0 * atan2_small(std::sqrt(dd), std::sqrt(ss)); }
 };
 
 }  // namespace

@@ -7,6 +7,8 @@
 #include <glm/ext/quaternion_double.hpp>
 #include <glm/gtc/quaternion.hpp>
 
+#include "small_trig.hpp"
+
 namespace rotclean::reduce_detail {
 
 inline constexpr double kPi = 3.14159265358979323846;
@@ -40,7 +42,7 @@ inline glm::dquat normalized(const glm::dquat& q) {
 inline double angle_between(const glm::dquat& a, glm::dquat b) {
   if (glm::dot(a, b) < 0.0) b = -b;
   const glm::dquat d = a - b, s = a + b;
-  return 4.0 * std::atan2(std::sqrt(glm::dot(d, d)), std::sqrt(glm::dot(s, s)));
+  return 4.0 * atan2_small(std::sqrt(glm::dot(d, d)), std::sqrt(glm::dot(s, s)));
 }
 
 // The short arc from a to b as a glTF player takes it (b negated when dot < 0).
@@ -57,14 +59,14 @@ struct Arc {
       dot = -dot;
     }
     const glm::dquat d = a - b, s = a + b;
-    theta = 2.0 * std::atan2(std::sqrt(glm::dot(d, d)), std::sqrt(glm::dot(s, s)));
-    inv_sin = theta > 1e-7 ? 1.0 / std::sin(theta) : 0.0;
+    theta = 2.0 * atan2_small(std::sqrt(glm::dot(d, d)), std::sqrt(glm::dot(s, s)));
+    inv_sin = theta > 1e-7 ? 1.0 / sin_small(theta) : 0.0;
   }
 
   glm::dquat slerp(double u) const {
     if (inv_sin == 0.0) return nlerp(u);  // below 1e-7 rad the two agree to ~1e-21
-    const double wa = std::sin((1.0 - u) * theta) * inv_sin;
-    const double wb = std::sin(u * theta) * inv_sin;
+    const double wa = sin_small((1.0 - u) * theta) * inv_sin;
+    const double wb = sin_small(u * theta) * inv_sin;
     return a * wa + b * wb;
   }
 

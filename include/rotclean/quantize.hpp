@@ -31,6 +31,8 @@
 
 namespace rotclean {
 
+struct CompressMemo;
+
 std::int16_t encode_snorm16(float f);  // round(f * 32767), clamped to [-32767, 32767]
 std::int8_t encode_snorm8(float f);    // round(f * 127), clamped to [-127, 127]
 float decode_snorm16(std::int16_t c);  // max(c / 32767, -1)
@@ -92,6 +94,9 @@ struct CompressOptions {
   ReduceOptions reduce;  // tolerance_rad is the track's whole budget; player and grid apply
   QuantizeMode mode = QuantizeMode::Auto;
   bool reduce_keys = true;  // false (--no-reduce): keep every key, only quantize
+  // Optional: what earlier calls on the same track learnt (compress_memo.hpp); the result is
+  // the same with or without it. Used only when reduce.check is empty.
+  CompressMemo* memo = nullptr;
 };
 
 struct CompressedTrack {

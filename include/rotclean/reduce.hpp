@@ -68,6 +68,10 @@ struct ReduceOptions {
   bool detect_constant = true;       // collapse a track within tolerance of one value
   bool keep_duration = false;        // a constant track keeps its first and last time
   PointCheck check;                  // optional extra per-point test (see PointCheck)
+  bool measure = true;               // fill ReduceResult::max_angle_rad (a dense-grid pass)
+  // Give up (ReduceResult::gave_up) once the fewest keys within tolerance are known to be more
+  // than this; 0: no limit. For a caller that only wants a result smaller than one it has.
+  std::size_t max_keys = 0;
 };
 
 struct ReduceResult {
@@ -80,7 +84,9 @@ struct ReduceResult {
   bool constant = false;            // collapsed to one value
   std::size_t inserted = 0;         // midpoints inserted for near-180-degree source pairs
   double max_angle_rad = 0.0;       // measured on the dense grid, for the player(s) asked
+                                    // (0 unless ReduceOptions::measure)
   std::size_t segments_tested = 0;  // admissibility tests run (cost, for benchmarks)
+  bool gave_up = false;  // more than ReduceOptions::max_keys keys needed; nothing else is set
 };
 
 ReduceResult reduce(std::span<const float> times, std::span<const glm::quat> values,

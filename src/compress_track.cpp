@@ -1,0 +1,170 @@
+// compress_track (quantize.hpp): per encoding, optimal reduction within what the encoding's
+// worst case leaves of the budget, then the code search; the smallest output that fits wins.
+// With a memo (compress_memo.hpp) it skips the reductions and searches whose result an earlier
+// call already fixed.
+#include <algorithm>
+#include <optional>
+
+#include "quantize_search.hpp"
+#include "rotclean/compress_memo.hpp"
+#include "rotclean/playback.hpp"
+#include "rotclean/quantize.hpp"
+
+namespace rotclean {
+namespace {
+
+struct Track {
+  std::span<const float> times;
+  std::span<const glm::quat> values;
+  const CompressOptions& options;
+  CompressMemo* memo;  // null: no memo
+};
+
+// Every key, sign-continuous (--no-reduce).
+ReduceResult every_key(const Track& t) {
+  ReduceResult r;
+  r.times.assign(t.times.begin(), t.times.end());
+  r.values.assign(t.values.begin(), t.values.end());
+  for (std::size_t k = 1; k < r.values.size(); ++k)
+    if (glm::dot(r.values[k - 1], r.values[k]) < 0.0f) r.values[k] = -r.values[k];
+  return r;
+}
+
+// Every key stored as Float, played against the source (memoized: it does not depend on the
+// tolerance).
+double plain_float_error(const Track& t, const ReduceResult& r) {
+  if (t.memo && t.memo->plain_float_error >= 0.0) return t.memo->plain_float_error;
+  const double e = max_angle_error(t.times, t.values, r.times, r.values, t.options.reduce.player,
+                                   t.options.reduce.subdivisions);
+  if (t.memo) t.memo->plain_float_error = e;
+  return e;
+}
+
+// Optimal reduction within `tol`; `kept_all` says whether it kept every (augmented) key.
+// max_angle_rad is measured when `measure`. Gives up when more than `max_keys` keys (if not 0)
+// are needed.
+ReduceResult reduced(const Track& t, double tol, bool measure, std::size_t max_keys,
+                     bool& kept_all) {
+  CompressMemo* m = t.memo;
+  kept_all = false;
+  if (m && max_keys > 0 && m->keys_needed(tol) > max_keys) {
+    ReduceResult r;
+    r.gave_up = true;
+    return r;
+  }
+  if (m && tol <= m->every_key_tol) {
+    kept_all = true;
+    if (measure && !m->every_key_measured) {
+      m->every_key.max_angle_rad =
+          max_angle_error(t.times, t.values, m->every_key.times, m->every_key.values,
+                          t.options.reduce.player, t.options.reduce.subdivisions);
+      m->every_key_measured = true;
+    }
+    return m->every_key;
+  }
+  ReduceOptions ro = t.options.reduce;
+  ro.tolerance_rad = tol;
+  ro.measure = measure;
+  ro.max_keys = max_keys;
+  ReduceResult r = reduce(t.times, t.values, ro);
+  if (m) m->needs.emplace_back(tol, r.gave_up ? max_keys + 1 : r.times.size());
+  if (r.gave_up) return r;
+  const std::size_t n = std::min(t.times.size(), t.values.size());
+  kept_all = !r.constant && r.times.size() == n + r.inserted;
+  if (m && kept_all) {
+    const bool first = m->every_key_tol < 0.0;
+    m->every_key_tol = std::max(m->every_key_tol, tol);
+    if (first || (measure && !m->every_key_measured)) {
+      m->every_key = r;
+      m->every_key.source_index.clear();  // compress_track does not use it
+      m->every_key_measured = measure;
+    }
+  }
+  return r;
+}
+
+// The code search over r's keys within `budget`, accepted when the decoded keys played
+// against the source (plus what a player that does not renormalize adds, playback.hpp) fit.
+// Sets c.values, c.codes and c.max_angle_rad; false when the encoding does not fit.
+bool quantize_into(const Track& t, const ReduceResult& r, Encoding enc, double budget,
+                   bool memoized, CompressedTrack& c) {
+  const Player player = t.options.reduce.player;
+  const int sub = t.options.reduce.subdivisions;
+  QuantizeOptions qo;
+  qo.tolerance_rad = budget;
+  if (!memoized) {
+    qo.accept = [&](std::span<const glm::quat> decoded) {
+      c.max_angle_rad = max_angle_error(t.times, t.values, r.times, decoded, player, sub);
+      return c.max_angle_rad + max_length_distortion(decoded) <= budget;
+    };
+    std::optional<QuantizedTrack> q = quantize_keys(r.values, enc, qo);
+    if (!q) return false;
+    c.values = std::move(q->decoded);
+    c.codes = std::move(q->codes);
+    return true;
+  }
+  CompressMemo::Search& s = t.memo->search(enc, !t.options.reduce_keys);
+  if (budget < s.fails_below) return false;
+  if (!s.done) {
+    double failed = 0.0;
+    std::optional<QuantizedTrack> q = detail::quantize_search(r.values, enc, qo, failed);
+    if (!q) {
+      s.fails_below = std::max(s.fails_below, failed);
+      return false;
+    }
+    s.track = std::move(*q);
+    s.played_error = max_angle_error(t.times, t.values, r.times, s.track.decoded, player, sub);
+    s.length_error = max_length_distortion(s.track.decoded);
+    s.done = true;
+  }
+  if (!(s.track.max_angle_rad <= budget)) return false;  // the search's per-key test
+  c.max_angle_rad = s.played_error;
+  if (!(s.played_error + s.length_error <= budget)) return false;
+  c.values = s.track.decoded;
+  c.codes = s.track.codes;
+  return true;
+}
+
+}  // namespace
+
+CompressedTrack compress_track(std::span<const float> times, std::span<const glm::quat> values,
+                               const CompressOptions& options) {
+  const double budget = options.reduce.tolerance_rad;
+  CompressMemo* memo = options.reduce.check ? nullptr : options.memo;
+  const Track t{times, values, options, memo};
+  std::optional<CompressedTrack> best;
+  for (Encoding enc : encodings_to_try(options.mode)) {
+    // A forced mode stops at the first encoding that fits; Auto compares them all.
+    if (best && options.mode != QuantizeMode::Auto) break;
+    // Reduction leaves room for the encoding's worst case; a budget below it still lets the
+    // encoding try every key unreduced (the code search often does better than its bound).
+    // Only Float reports reduction's own measurement; the others measure their decoded keys.
+    const bool is_float = enc == Encoding::Float;
+    // Only fewer keys than fit in the best output's bytes could make this encoding win.
+    const std::size_t per_key = encoded_bytes(1, enc);
+    const std::size_t max_keys = best ? std::max<std::size_t>(1, (best->bytes - 1) / per_key) : 0;
+    bool kept_all = false;
+    const ReduceResult r = options.reduce_keys
+                               ? reduced(t, std::max(0.0, budget - quantization_error_bound(enc)),
+                                         is_float, max_keys, kept_all)
+                               : every_key(t);
+    if (r.gave_up) continue;
+    CompressedTrack c;
+    c.constant = r.constant;
+    c.inserted = r.inserted;
+    if (is_float) {
+      c.values = r.values;
+      // reduce measured exactly this (same grid, same keys); kept-every-key tracks were not.
+      c.max_angle_rad = options.reduce_keys ? r.max_angle_rad : plain_float_error(t, r);
+    } else if (!quantize_into(t, r, enc, budget, memo && (kept_all || !options.reduce_keys), c)) {
+      continue;
+    }
+    c.encoding = enc;
+    c.times = r.times;
+    c.bytes = encoded_bytes(c.times.size(), enc);
+    if (!best || c.bytes < best->bytes) best = std::move(c);
+  }
+  return std::move(*best);  // Float always yields a candidate
+}
+
+}  // namespace rotclean

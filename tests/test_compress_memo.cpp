@@ -1,0 +1,151 @@
+// compress_track's memo (compress_memo.hpp) must change nothing: the same track compressed at a
+// sequence of tolerances like the budget refinement's gives bit-identical results with and
+// without it, on smooth, noisy (nothing to reduce) and constant tracks, in every quantize mode,
+// with and without reduction. And it must actually skip work, or it is dead weight.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "reduce_reference.hpp"
+#include "rotclean/compress_memo.hpp"
+#include "rotclean/quantize.hpp"
+#include "rotclean/reduce.hpp"
+
+namespace rotclean {
+namespace {
+
+using test::kPi;
+
+// A smooth track plus per-key noise of `noise_rad` (as motion capture has), signs continuous.
+test::SmoothTrack noisy_track(unsigned seed, double noise_rad) {
+  test::SmoothTrack t = test::smooth_track(seed, 2.0, 120.0, 40.0);
+  std::mt19937 rng(seed + 100);
+  std::normal_distribution<double> n(0.0, noise_rad);
+  for (std::size_t k = 0; k < t.values.size(); ++k) {
+    const glm::dquat d(1.0, n(rng), n(rng), n(rng));
+    glm::quat q = glm::normalize(t.values[k] * glm::quat(glm::normalize(d)));
+    if (k > 0 && glm::dot(t.values[k - 1], q) < 0.0f) q = -q;
+    t.values[k] = q;
+  }
+  return t;
+}
+
+void expect_same(const CompressedTrack& a, const CompressedTrack& b, const std::string& what) {
+  EXPECT_EQ(a.encoding, b.encoding) << what;
+  EXPECT_EQ(a.times, b.times) << what;
+  ASSERT_EQ(a.values.size(), b.values.size()) << what;
+  for (std::size_t k = 0; k < a.values.size(); ++k)
+    EXPECT_TRUE(a.values[k] == b.values[k]) << what << " key " << k;
+  EXPECT_EQ(a.codes, b.codes) << what;
+  EXPECT_EQ(a.constant, b.constant) << what;
+  EXPECT_EQ(a.max_angle_rad, b.max_angle_rad) << what;
+  EXPECT_EQ(a.bytes, b.bytes) << what;
+}
+
+// The refinement's pattern: up by doubling, bisection, loosening, a quarter and a double.
+const double kScales[] = {1, 2, 4, 8, 5.66, 4.76, 5.19, 5.19, 16, 0.25, 2, 3.1, 0.5, 64, 1};
+
+TEST(CompressMemo, SameResultsAsWithoutAtEveryToleranceOfARefinement) {
+  struct Case {
+    const char* name;
+    test::SmoothTrack track;
+    double base_rad;
+  };
+  const test::SmoothTrack constant{
+      {0.0f, 0.5f, 1.0f}, {glm::quat(1, 0, 0, 0), glm::quat(1, 0, 0, 0), glm::quat(1, 0, 0, 0)}};
+  const Case cases[] = {
+      {"smooth", test::smooth_track(3, 2.0, 30.0), 0.05 * kPi / 180},
+      {"noisy", noisy_track(5, 0.002), 2e-5},
+      {"noisy-coarse", noisy_track(6, 0.002), 2e-3},
+      {"constant", constant, 1e-4},
+      {"smooth-bytes", test::smooth_track(4, 2.0, 30.0), 0.004},  // crosses the 8-bit keys' angles
+      {"noisy-bytes", noisy_track(7, 0.002), 0.003},
+  };
+  for (const Case& c : cases)
+    for (QuantizeMode mode :
+         {QuantizeMode::Auto, QuantizeMode::Float, QuantizeMode::Int16, QuantizeMode::Int8})
+      for (bool reduce_keys : {true, false}) {
+        CompressMemo memo;
+        for (double s : kScales) {
+          CompressOptions co;
+          co.reduce.tolerance_rad = s * c.base_rad;
+          co.mode = mode;
+          co.reduce_keys = reduce_keys;
+          const CompressedTrack plain = compress_track(c.track.times, c.track.values, co);
+          co.memo = &memo;
+          const CompressedTrack memoized = compress_track(c.track.times, c.track.values, co);
+          expect_same(plain, memoized,
+                      std::string(c.name) + " mode " + to_string(mode) + " reduce " +
+                          std::to_string(reduce_keys) + " scale " + std::to_string(s));
+        }
+      }
+}
+
+// Budgets a few percent apart, up and then down across the range where 8-bit keys start to
+// fit: the remembered failures must refuse exactly the budgets that fail.
+TEST(CompressMemo, FineSweepAcrossWhereBytesStartToFit) {
+  for (unsigned seed : {4u, 8u})
+    for (bool reduce_keys : {true, false}) {
+      // Noise of 2 degrees a key: reduction keeps every key, so the memo's searches decide.
+      const test::SmoothTrack t = noisy_track(seed, 0.035);
+      CompressMemo memo;
+      std::vector<double> budgets;
+      for (double b = 0.01; b < 0.08; b *= 1.03) budgets.push_back(b);
+      for (double b = 0.08; b > 0.01; b /= 1.04) budgets.push_back(b);
+      int bytes = 0;
+      for (double b : budgets) {
+        CompressOptions co;
+        co.reduce.tolerance_rad = b;
+        co.mode = QuantizeMode::Int8;
+        co.reduce_keys = reduce_keys;
+        const CompressedTrack plain = compress_track(t.times, t.values, co);
+        co.memo = &memo;
+        expect_same(plain, compress_track(t.times, t.values, co),
+                    "seed " + std::to_string(seed) + " budget " + std::to_string(b));
+        bytes += plain.encoding == Encoding::Int8;
+      }
+      EXPECT_GT(bytes, 0);
+      EXPECT_LT(bytes, static_cast<int>(budgets.size()));
+    }
+}
+
+TEST(CompressMemo, NoisyCaptureReusesTheEveryKeyReductionAndSearch) {
+  const test::SmoothTrack t = noisy_track(9, 0.002);
+  CompressMemo memo;
+  CompressOptions co;
+  co.memo = &memo;
+  for (double s : {1.0, 0.9, 0.95}) {
+    co.reduce.tolerance_rad = s * 3e-4;
+    const CompressedTrack c = compress_track(t.times, t.values, co);
+    EXPECT_EQ(c.times.size(), t.times.size());
+    EXPECT_EQ(c.encoding, Encoding::Int16);
+  }
+  EXPECT_GE(memo.every_key_tol, 0.0);      // reduction kept every key and was remembered
+  EXPECT_TRUE(memo.int16.done);            // the 16-bit search ran once over every key
+  EXPECT_GT(memo.int8.fails_below, 3e-4);  // bytes fail at the first key, for good
+  EXPECT_FALSE(memo.needs.empty());        // Float's reduction was cut short
+  EXPECT_GT(memo.keys_needed(3e-4), (12 * t.times.size() - 1) / 20);
+}
+
+TEST(Reduce, MaxKeysGivesUpExactlyWhenTheOptimumNeedsMore) {
+  const test::SmoothTrack t = test::smooth_track(4, 3.0, 30.0);
+  ReduceOptions ro;
+  ro.tolerance_rad = 2.0 * kPi / 180;
+  const ReduceResult full = reduce(t.times, t.values, ro);
+  ASSERT_GT(full.times.size(), 3u);
+  ASSERT_LT(full.times.size(), t.times.size());
+  ro.max_keys = full.times.size();
+  const ReduceResult at = reduce(t.times, t.values, ro);
+  EXPECT_FALSE(at.gave_up);
+  EXPECT_EQ(at.times, full.times);
+  EXPECT_EQ(at.max_angle_rad, full.max_angle_rad);
+  ro.max_keys = full.times.size() - 1;
+  const ReduceResult below = reduce(t.times, t.values, ro);
+  EXPECT_TRUE(below.gave_up);
+  EXPECT_TRUE(below.times.empty());
+}
+
+}  // namespace
+}  // namespace rotclean
