@@ -288,7 +288,8 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
   }
   const std::vector<double> bound = node_bounds_mm(n, options.max_error_mm, node_error_mm);
   std::vector<CompressMemo> memos(cleaned.size());
-  const Compressor comp{skeleton, anim, cleaned, reference, stored, options, memos};
+  std::vector<Compressor::Measured> measured;
+  const Compressor comp{skeleton, anim, cleaned, reference, stored, options, memos, &measured};
 
   // The equal split first; then, if some tracks store no fewer bytes with a quarter of their
   // error, a split that gives their share to the others. The pass that stores less is kept.

@@ -3,6 +3,7 @@
 // filter, the source's own storage, --drop-rest), and a Compressor that does it for every track
 // of an animation (in parallel) and measures the full pose of the result.
 #pragma once
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -37,6 +38,14 @@ struct Compressor {
   // One per track (compress_memo.hpp): compress_one's earlier results at other tolerances.
   // Track i's memo is only touched by the job compressing track i.
   std::span<CompressMemo> memos;
+  // The steering measurements made so far, by a 128-bit fingerprint of the played tracks: the
+  // refinement often evaluates the same tracks again (a bisection step that changes no track),
+  // and the same tracks measure the same. Null: no reuse.
+  struct Measured {
+    std::uint64_t fingerprint[2];
+    std::vector<NodeError> errors;
+  };
+  std::vector<Measured>* measured = nullptr;
 
   // The source's own storage, when it is no larger than `c` (ties keep the source).
   void prefer_stored(std::size_t i, Candidate& c) const;
@@ -60,6 +69,7 @@ struct Compressor {
   // The full pose of `cands` against the source. The final check (grid_hz > 0) also measures
   // local angles: its errors are the report's.
   std::vector<NodeError> measure(const std::vector<Candidate>& cands, double grid_hz) const;
+  std::vector<NodeError> measure_fresh(const std::vector<Candidate>& cands, double grid_hz) const;
 };
 
 }  // namespace rotclean::detail

@@ -54,13 +54,14 @@ ReduceResult reduced(const Track& t, double tol, bool measure, std::size_t max_k
   }
   if (m && tol <= m->every_key_tol) {
     kept_all = true;
-    if (measure && !m->every_key_measured) {
-      m->every_key.max_angle_rad =
-          max_angle_error(t.times, t.values, m->every_key.times, m->every_key.values,
-                          t.options.reduce.player, t.options.reduce.subdivisions);
-      m->every_key_measured = true;
-    }
-    return m->every_key;
+    ReduceResult r = m->every_key_with_midpoints ? *m->every_key_with_midpoints
+                                                 : keep_every_key(t.times, t.values);
+    r.inserted = m->every_key_inserted;
+    if (measure && m->every_key_error < 0.0)
+      m->every_key_error = max_angle_error(t.times, t.values, r.times, r.values,
+                                           t.options.reduce.player, t.options.reduce.subdivisions);
+    r.max_angle_rad = measure ? m->every_key_error : 0.0;
+    return r;
   }
   ReduceOptions ro = t.options.reduce;
   ro.tolerance_rad = tol;
@@ -72,13 +73,16 @@ ReduceResult reduced(const Track& t, double tol, bool measure, std::size_t max_k
   const std::size_t n = std::min(t.times.size(), t.values.size());
   kept_all = !r.constant && r.times.size() == n + r.inserted;
   if (m && kept_all) {
-    const bool first = m->every_key_tol < 0.0;
-    m->every_key_tol = std::max(m->every_key_tol, tol);
-    if (first || (measure && !m->every_key_measured)) {
-      m->every_key = r;
-      m->every_key.source_index.clear();  // compress_track does not use it
-      m->every_key_measured = measure;
+    if (m->every_key_tol < 0.0) {
+      m->every_key_inserted = r.inserted;
+      if (r.inserted > 0) {
+        m->every_key_with_midpoints = r;
+        m->every_key_with_midpoints->source_index.clear();
+        m->every_key_with_midpoints->max_angle_rad = 0.0;
+      }
     }
+    m->every_key_tol = std::max(m->every_key_tol, tol);
+    if (measure && m->every_key_error < 0.0) m->every_key_error = r.max_angle_rad;
   }
   return r;
 }
@@ -93,12 +97,20 @@ bool quantize_into(const Track& t, const ReduceResult& r, Encoding enc, double b
   QuantizeOptions qo;
   qo.tolerance_rad = budget;
   if (!memoized) {
-    qo.accept = [&](std::span<const glm::quat> decoded) {
-      c.max_angle_rad = max_angle_error(t.times, t.values, r.times, decoded, player, sub);
-      return c.max_angle_rad + max_length_distortion(decoded) <= budget;
-    };
-    std::optional<QuantizedTrack> q = quantize_keys(r.values, enc, qo);
+    // Keys the memo's every-key search already coded keep their codes where that is exact.
+    std::optional<detail::KnownCodes> known;
+    if (t.memo && t.options.reduce_keys && t.memo->every_key_tol >= 0.0 &&
+        t.memo->every_key_inserted == 0 && t.memo->search(enc, false).done &&
+        r.source_index.size() == r.values.size()) {
+      const CompressMemo::Search& s = t.memo->search(enc, false);
+      known = detail::KnownCodes{t.values, s.codes, s.free, r.source_index};
+    }
+    double failed = 0.0;
+    std::optional<QuantizedTrack> q =
+        detail::quantize_search(r.values, enc, qo, failed, known ? &*known : nullptr);
     if (!q) return false;
+    c.max_angle_rad = max_angle_error(t.times, t.values, r.times, q->decoded, player, sub);
+    if (!(c.max_angle_rad + max_length_distortion(q->decoded) <= budget)) return false;
     c.values = std::move(q->decoded);
     c.codes = std::move(q->codes);
     return true;
@@ -107,21 +119,36 @@ bool quantize_into(const Track& t, const ReduceResult& r, Encoding enc, double b
   if (budget < s.fails_below) return false;
   if (!s.done) {
     double failed = 0.0;
-    std::optional<QuantizedTrack> q = detail::quantize_search(r.values, enc, qo, failed);
+    s.free.clear();
+    std::optional<QuantizedTrack> q =
+        detail::quantize_search(r.values, enc, qo, failed, nullptr, &s.free);
     if (!q) {
+      s.free.clear();
       s.fails_below = std::max(s.fails_below, failed);
       return false;
     }
-    s.track = std::move(*q);
-    s.played_error = max_angle_error(t.times, t.values, r.times, s.track.decoded, player, sub);
-    s.length_error = max_length_distortion(s.track.decoded);
+    s.played_error = max_angle_error(t.times, t.values, r.times, q->decoded, player, sub);
+    s.length_error = max_length_distortion(q->decoded);
+    s.max_angle_rad = q->max_angle_rad;
+    s.codes = std::move(q->codes);
     s.done = true;
   }
-  if (!(s.track.max_angle_rad <= budget)) return false;  // the search's per-key test
+  if (!(s.max_angle_rad <= budget)) return false;  // the search's per-key test
   c.max_angle_rad = s.played_error;
   if (!(s.played_error + s.length_error <= budget)) return false;
-  c.values = s.track.decoded;
-  c.codes = s.track.codes;
+  c.codes = s.codes;
+  c.values.resize(c.codes.size() / 4);
+  auto decode = [enc](std::int16_t code) {
+    return enc == Encoding::Int8 ? decode_snorm8(static_cast<std::int8_t>(code))
+                                 : decode_snorm16(code);
+  };
+  for (std::size_t k = 0; k < c.values.size(); ++k) {  // codes are x, y, z, w per key
+    const std::int16_t* code = &c.codes[4 * k];
+    c.values[k].x = decode(code[0]);
+    c.values[k].y = decode(code[1]);
+    c.values[k].z = decode(code[2]);
+    c.values[k].w = decode(code[3]);
+  }
   return true;
 }
 

@@ -792,11 +792,38 @@ struct Transaction {
     if (::close(fd) != 0) fail(final, "close failed", errno);
   }
 
-  // Renames every temporary file into place; the last one added is renamed last.
+  // Renames every temporary file into place; the last one added (the .gltf or .glb that
+  // references the others) is renamed last. Several files cannot be replaced in one step, so an
+  // existing main file is first moved aside (to a hidden name beside it, removed at the end): a
+  // kill between the renames then leaves no main file rather than an old .gltf reading a new
+  // .bin, and the old file survives under the hidden name.
   void commit() {
+    fs::path aside;
+    std::error_code ec;
+    if (entries.size() > 1 && fs::exists(entries.back().final, ec)) {
+      const fs::path& main = entries.back().final;
+      const fs::path dir = main.parent_path().empty() ? fs::path(".") : main.parent_path();
+      std::string tmpl = (dir / ("." + main.filename().string() + ".rotclean-old-XXXXXX")).string();
+      std::vector<char> name(tmpl.begin(), tmpl.end());
+      name.push_back('\0');
+      const int fd = ::mkstemp(name.data());
+      if (fd < 0) fail(main, "cannot create a file in " + dir.string(), errno);
+      ::close(fd);
+      aside = name.data();
+      if (::rename(main.c_str(), aside.c_str()) != 0) {
+        const int err = errno;
+        fs::remove(aside, ec);
+        fail(main, "rename failed", err);
+      }
+    }
     for (const Entry& e : entries)
-      if (::rename(e.temp.c_str(), e.final.c_str()) != 0) fail(e.final, "rename failed", errno);
+      if (::rename(e.temp.c_str(), e.final.c_str()) != 0) {
+        const int err = errno;
+        if (!aside.empty()) ::rename(aside.c_str(), entries.back().final.c_str());  // put it back
+        fail(e.final, "rename failed", err);
+      }
     done = true;
+    if (!aside.empty()) fs::remove(aside, ec);
     const fs::path dir = entries.empty() || entries.back().final.parent_path().empty()
                              ? fs::path(".")
                              : entries.back().final.parent_path();

@@ -28,20 +28,44 @@ const RotationTrack* candidate_track(std::span<const RotationTrack* const> candi
   return i < candidate.size() ? candidate[i] : nullptr;
 }
 
-// Largest displacement of a node's virtual vertices between the world matrices a and b, in
-// scene units. The vertex along local axis k sits at shell / |column k of a|, so it is `shell`
-// away from the joint in model space whatever the accumulated scale; a vertex at +-o along k
-// moves by |D_k o +- D_3| with D = a - b (3x4 part).
-double vertex_error(const glm::dmat4& a, const glm::dmat4& b, double shell) {
-  const glm::dvec3 d3 = glm::dvec3(a[3]) - glm::dvec3(b[3]);
-  double worst = glm::length(d3);
+// Per node, the reference's world matrix columns scaled so that a unit column reaches the
+// virtual vertex: the vertex along local axis k sits at shell / |column k|, `shell` away from
+// the joint in model space whatever the accumulated scale. 0 marks a degenerate axis (joint
+// only). Computed once per time, shared by every play of the candidate.
+struct VertexAxes {
+  double factor[3];
+};
+
+VertexAxes vertex_axes(const glm::dmat4& a, double shell) {
+  VertexAxes v{};
   for (int k = 0; k < 3; ++k) {
     const double column = glm::length(glm::dvec3(a[k]));
-    if (!(column > 0.0) || !std::isfinite(column)) continue;  // degenerate axis: joint only
-    const glm::dvec3 dk = (glm::dvec3(a[k]) - glm::dvec3(b[k])) * (shell / column);
-    worst = std::max({worst, glm::length(dk + d3), glm::length(dk - d3)});
+    v.factor[k] = column > 0.0 && std::isfinite(column) ? shell / column : 0.0;
   }
-  return worst;
+  return v;
+}
+
+// Largest displacement of a node's virtual vertices between the world matrices a and b, in
+// scene units: a vertex at +-o along k moves by |D_k o +- D_3| with D = a - b (3x4 part).
+// Squared lengths are compared and one root taken (the root is monotone and correctly rounded,
+// so this is the largest of the lengths exactly).
+double vertex_error(const glm::dmat4& a, const glm::dmat4& b, const VertexAxes& axes) {
+  const glm::dvec3 d3 = glm::dvec3(a[3]) - glm::dvec3(b[3]);
+  double worst = glm::dot(d3, d3);
+  for (int k = 0; k < 3; ++k) {
+    if (axes.factor[k] == 0.0) continue;
+    const glm::dvec3 dk = (glm::dvec3(a[k]) - glm::dvec3(b[k])) * axes.factor[k];
+    const glm::dvec3 plus = dk + d3, minus = dk - d3;
+    worst = std::max({worst, glm::dot(plus, plus), glm::dot(minus, minus)});
+  }
+  return std::sqrt(worst);
+}
+
+// The local rotation angle between the reference's and the candidate's node rotation, in
+// degrees: both normalized in double, the nearer of +-b, 4 atan2(|a - b|, |a + b|).
+double local_angle_deg(const glm::dquat& a, const glm::dquat& b) {
+  return reduce_detail::angle_between(reduce_detail::normalized(a), reduce_detail::normalized(b)) *
+         (180.0 / reduce_detail::kPi);
 }
 
 void normalize_all(std::vector<glm::dquat>& rotations) {
@@ -177,11 +201,13 @@ struct Measurer {
                     std::vector<float>(n, 0.0f)};
     Pose ref = rest_pose(skeleton), cand = ref;
     std::vector<glm::dmat4> world_ref(n), world_cand(n);
+    std::vector<VertexAxes> axes(n);
     std::vector<double> worst_deg(n);
     Cursors cur = cursors();
     for (float t : times) {
       pose_reference(t, cur.ref, ref);
       world_matrices(skeleton, ref, world_ref, false);
+      for (std::size_t j = 0; j < n; ++j) axes[j] = vertex_axes(world_ref[j], shell);
       cand.translation = ref.translation;
       cand.scale = ref.scale;
       std::fill(worst_deg.begin(), worst_deg.end(), 0.0);
@@ -190,14 +216,14 @@ struct Measurer {
         world_matrices(skeleton, cand, world_cand, false);
         for (std::size_t j = 0; j < n; ++j) {
           NodeError& e = out.errors[j];
-          const double mm = 1000.0 * vertex_error(world_ref[j], world_cand[j], shell);
+          const double mm = 1000.0 * vertex_error(world_ref[j], world_cand[j], axes[j]);
           if (mm > e.max_object_mm) {
             e.max_object_mm = mm;
             e.worst_time = t;
           }
           if (options.angles && differs[j])
-            worst_deg[j] = std::max(
-                worst_deg[j], angle_deg(glm::quat(ref.rotation[j]), glm::quat(cand.rotation[j])));
+            worst_deg[j] =
+                std::max(worst_deg[j], local_angle_deg(ref.rotation[j], cand.rotation[j]));
         }
       }
       if (!options.angles) continue;

@@ -79,6 +79,7 @@ struct KeyCode {
   double angle = std::numeric_limits<double>::infinity();
   double score = std::numeric_limits<double>::infinity();
   double len_err = 0.0;
+  bool excluded = false;  // the previous-key filter refused some code
 };
 
 struct KeySearch {
@@ -112,14 +113,33 @@ struct KeySearch {
             const double len = std::sqrt(glm::dot(dec, dec));
             const double len_err = std::abs(len - 1.0);
             if (len_err > options.length_tolerance) continue;
-            if (prev && sign * glm::dot(*prev, dec) < options.min_dot) continue;
+            if (prev && sign * glm::dot(*prev, dec) < options.min_dot) {
+              out.excluded = true;
+              continue;
+            }
             const double angle = angle_between(src, dec * (1.0 / len));
             if (angle > bound) continue;  // keep quantization_error_bound's promise
             // Both move a point at unit distance: weigh the distortion like an angle.
             const double score = angle + std::abs(len * len - 1.0) * lever;
-            if (score < out.score) out = {c, dec, angle, score, len_err};
+            if (score < out.score) out = {c, dec, angle, score, len_err, out.excluded};
           }
     return out;
+  }
+
+  // The search's result for `src` when a search over the same key with no code refused by the
+  // previous-key filter chose `c`: every other code scores no better (ties go to the earlier
+  // one, and c was the first best), so c is the best here too if it passes this key's filter.
+  // Returns false when it does not (the caller searches).
+  bool reuse(const std::array<int, 4>& c, const glm::dquat& src, const glm::dquat* prev,
+             double sign, KeyCode& out) const {
+    const glm::dquat dec = decoded_d(c, scale);
+    const double len = std::sqrt(glm::dot(dec, dec));
+    if (prev && sign * glm::dot(*prev, dec) < options.min_dot) return false;
+    const double lever =
+        2.0 * std::min(1.0, std::sqrt(src.x * src.x + src.y * src.y + src.z * src.z));
+    const double angle = angle_between(src, dec * (1.0 / len));
+    out = {c, dec, angle, angle + std::abs(len * len - 1.0) * lever, std::abs(len - 1.0), false};
+    return true;
   }
 };
 
@@ -138,10 +158,33 @@ std::vector<Encoding> encodings_to_try(QuantizeMode mode) {
   return {Encoding::Float};
 }
 
+namespace {
+
+// Whether key k of `values` is a key the known search saw, with the same value, and chose its
+// code with nothing refused by the previous-key filter. The superset's keys are the source's
+// made unit (as reduce makes them) with signs chained; the sign is read off the known code,
+// which lies within a degree of its key.
+bool reusable(const detail::KnownCodes& known, std::span<const glm::quat> values, std::size_t k) {
+  if (k >= known.index.size()) return false;
+  const std::size_t i = known.index[k];
+  if (i >= known.source.size() || 4 * i + 3 >= known.codes.size() || i >= known.free.size() ||
+      !known.free[i])
+    return false;
+  const glm::quat u = to_f(normalized(to_d(known.source[i])));
+  if (!(u == values[k]) && !(-u == values[k])) return false;
+  const std::array<int, 4> c = known.code(i);
+  const double dot = c[0] * double(values[k].x) + c[1] * double(values[k].y) +
+                     c[2] * double(values[k].z) + c[3] * double(values[k].w);
+  return dot > 0.0;
+}
+
+}  // namespace
+
 std::optional<QuantizedTrack> detail::quantize_search(std::span<const glm::quat> values,
                                                       Encoding encoding,
                                                       const QuantizeOptions& options,
-                                                      double& failed_angle) {
+                                                      double& failed_angle, const KnownCodes* known,
+                                                      std::vector<std::uint8_t>* free) {
   if (encoding == Encoding::Float) return std::nullopt;
   const int scale = encoding == Encoding::Int16 ? 32767 : 127;
   // Bytes are coarse enough that a code one step past floor / ceil is sometimes the only one
@@ -158,7 +201,11 @@ std::optional<QuantizedTrack> detail::quantize_search(std::span<const glm::quat>
     // The source pair's direction: a player negates the second key only when dot < 0.
     const double sign = k == 0 || glm::dot(prev_src, src) >= 0.0 ? 1.0 : -1.0;
     const glm::dquat* prev = k > 0 ? &prev_dec : nullptr;
-    const KeyCode best = search.best(src, prev, sign, extra);
+    KeyCode best;
+    if (!known || !reusable(*known, values, k) ||
+        !search.reuse(known->code(known->index[k]), src, prev, sign, best))
+      best = search.best(src, prev, sign, extra);
+    if (free) free->push_back(best.excluded ? 0 : 1);
     if (!(best.angle <= options.tolerance_rad)) {
       failed_angle = best.angle;
       return std::nullopt;

@@ -362,6 +362,16 @@ ReduceResult reduce(std::span<const float> times, std::span<const glm::quat> val
   return result;
 }
 
+ReduceResult keep_every_key(std::span<const float> times, std::span<const glm::quat> values) {
+  ReduceResult result;
+  const std::size_t n = std::min(times.size(), values.size());
+  result.times.assign(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(n));
+  result.values.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) result.values.push_back(to_f(normalized(to_d(values[k]))));
+  make_signs_continuous(result.values);
+  return result;
+}
+
 SharedReduceResult reduce_shared(std::span<const float> times,
                                  std::span<const std::span<const glm::quat>> tracks,
                                  std::span<const double> tolerance_rad,

@@ -10,11 +10,16 @@
 //    be smaller) is skipped.
 //  - Quantizing a fixed set of keys picks the same codes at every tolerance (the search's
 //    filters and score do not involve it); only whether the result is accepted does. A search
-//    that failed at some key fails for every tolerance below that key's best angle.
+//    that failed at some key fails for every tolerance below that key's best angle. A search
+//    over a reduced key set reuses the every-key search's code for a key whose choice did not
+//    depend on its predecessor (no code was refused for it by the previous-key filter) and
+//    whose code passes the filter against its new predecessor: no other code scores better.
 // One memo belongs to one track and one set of reduction options (player, grid, duration,
 // min_dot); it is not shared between threads.
 #pragma once
 #include <algorithm>
+#include <cstdint>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -24,11 +29,13 @@
 namespace rotclean {
 
 struct CompressMemo {
-  // The largest reduction tolerance seen to keep every key (negative: none yet), that result,
-  // and whether its max_angle_rad was measured.
+  // The largest reduction tolerance seen to keep every key (negative: none yet). The result
+  // itself is kept only when it holds half-turn midpoints; otherwise keep_every_key() rebuilds
+  // it. Its measured error, when measured.
   double every_key_tol = -1.0;
-  ReduceResult every_key;
-  bool every_key_measured = false;
+  std::optional<ReduceResult> every_key_with_midpoints;
+  std::size_t every_key_inserted = 0;
+  double every_key_error = -1.0;
 
   // (tolerance, keys): reduction at that tolerance needed at least that many keys.
   std::vector<std::pair<double, std::size_t>> needs;
@@ -40,15 +47,19 @@ struct CompressMemo {
     return k;
   }
 
-  // The quantizer's search over every_key's values, per integer encoding.
+  // The quantizer's search over a fixed key set, per integer encoding: its codes (x, y, z, w per
+  // key; the decoded values follow from them exactly), its largest key angle, and what playing
+  // the decoded keys against the source measured.
   struct Search {
     double fails_below = 0.0;  // every tolerance below this fails at some key
-    bool done = false;         // `track` holds the whole search's result
-    QuantizedTrack track;
-    double played_error = 0.0;  // max_angle_error of track.decoded against the source
-    double length_error = 0.0;  // max_length_distortion(track.decoded)
+    bool done = false;         // the fields below hold the whole search's result
+    std::vector<std::int16_t> codes;
+    std::vector<std::uint8_t> free;  // per key: 1 where no code was refused for the previous key
+    double max_angle_rad = 0.0;
+    double played_error = 0.0;  // max_angle_error of the decoded keys against the source
+    double length_error = 0.0;  // max_length_distortion of the decoded keys
   };
-  Search int16, int8;      // over every_key's values
+  Search int16, int8;      // over the every-key reduction's values
   Search plain16, plain8;  // over the source's every key (--no-reduce, or a shared time input)
   Search& search(Encoding e, bool plain) {
     if (plain) return e == Encoding::Int8 ? plain8 : plain16;

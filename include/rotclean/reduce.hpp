@@ -92,6 +92,11 @@ struct ReduceResult {
 ReduceResult reduce(std::span<const float> times, std::span<const glm::quat> values,
                     const ReduceOptions& options);
 
+// The times and values reduce() returns when it keeps every key of a track that needs no
+// half-turn midpoints: each key made unit in double, then float, signs continuous. Nothing is
+// measured. (compress_track's memo rebuilds that result instead of storing it.)
+ReduceResult keep_every_key(std::span<const float> times, std::span<const glm::quat> values);
+
 // --shared-times: one set of key times for several tracks (one input accessor), the fewest
 // such that every track, played at those times, stays within its own tolerance (a segment is
 // admissible when it is admissible for every track; same search, pruning and half-turn rule).
