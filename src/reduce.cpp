@@ -254,10 +254,13 @@ std::vector<std::size_t> shortest_path(const Augmented& src, const std::vector<T
     for (std::size_t c = 0; c < tracks.size(); ++c)
       feasible.emplace_back(src.keys[c][i], src.times[i], tracks[c].tolerance, options.min_dot,
                             options.player != Player::Nlerp);
-    // Feeds the grid points [g0, g1) of every track; false once any track closes.
+    // Feeds the key points among the grid points [g0, g1) of every track; false once any track
+    // closes. Each point's conditions are necessary on their own, so feeding the keys alone is
+    // a weaker but still sound pruning: the search finds the same path. It is cheaper because
+    // the admissibility test that follows fails at its first (hinted) point on dense data.
     auto feed = [&](std::size_t g0, std::size_t g1) {
       for (std::size_t c = 0; c < tracks.size(); ++c)
-        for (std::size_t g = g0; g < g1; ++g)
+        for (std::size_t g = (g0 + per - 1) / per * per; g < g1; g += per)
           if (!feasible[c].feed(tracks[c].grid.t[g], tracks[c].grid.q[g])) return false;
       return true;
     };
