@@ -3,6 +3,7 @@
 // With a memo (compress_memo.hpp) it skips the reductions and searches whose result an earlier
 // call already fixed.
 #include <algorithm>
+#include <limits>
 #include <optional>
 
 #include "quantize_search.hpp"
@@ -87,6 +88,30 @@ ReduceResult reduced(const Track& t, double tol, bool measure, std::size_t max_k
   return r;
 }
 
+// The memo's search over every key (keep_every_key's values), whatever the tolerance: the
+// codes do not depend on it, and the per-key test is s.max_angle_rad <= budget. A key with no
+// code at all makes every tolerance fail.
+void fill_every_key_search(const Track& t, Encoding enc, CompressMemo::Search& s) {
+  const ReduceResult every = keep_every_key(t.times, t.values);
+  QuantizeOptions qo;
+  qo.tolerance_rad = std::numeric_limits<double>::infinity();
+  double failed = 0.0;
+  s.free.clear();
+  std::optional<QuantizedTrack> q =
+      detail::quantize_search(every.values, enc, qo, failed, nullptr, &s.free);
+  if (!q) {
+    s.free.clear();
+    s.fails_below = std::numeric_limits<double>::infinity();
+    return;
+  }
+  s.played_error = max_angle_error(t.times, t.values, every.times, q->decoded,
+                                   t.options.reduce.player, t.options.reduce.subdivisions);
+  s.length_error = max_length_distortion(q->decoded);
+  s.max_angle_rad = q->max_angle_rad;
+  s.codes = std::move(q->codes);
+  s.done = true;
+}
+
 // The code search over r's keys within `budget`, accepted when the decoded keys played
 // against the source (plus what a player that does not renormalize adds, playback.hpp) fit.
 // Sets c.values, c.codes and c.max_angle_rad; false when the encoding does not fit.
@@ -98,12 +123,15 @@ bool quantize_into(const Track& t, const ReduceResult& r, Encoding enc, double b
   qo.tolerance_rad = budget;
   if (!memoized) {
     // Keys the memo's every-key search already coded keep their codes where that is exact.
+    // Reduced keys are source keys when no midpoint was inserted (r.inserted is the same at
+    // every tolerance), so the every-key set is keep_every_key()'s.
     std::optional<detail::KnownCodes> known;
-    if (t.memo && t.options.reduce_keys && t.memo->every_key_tol >= 0.0 &&
-        t.memo->every_key_inserted == 0 && t.memo->search(enc, false).done &&
+    if (t.memo && t.options.reduce_keys && r.inserted == 0 &&
         r.source_index.size() == r.values.size()) {
-      const CompressMemo::Search& s = t.memo->search(enc, false);
-      known = detail::KnownCodes{t.values, s.codes, s.free, r.source_index};
+      CompressMemo::Search& s = t.memo->search(enc, false);
+      if (!s.done && enc == Encoding::Int16 && 2 * r.values.size() >= t.values.size())
+        fill_every_key_search(t, enc, s);  // once: later reductions reuse its codes
+      if (s.done) known = detail::KnownCodes{t.values, s.codes, s.free, r.source_index};
     }
     double failed = 0.0;
     std::optional<QuantizedTrack> q =
