@@ -88,9 +88,18 @@ std::vector<float> dense_grid(const Animation& anim,
                               const MeasureOptions& options) {
   const float lo = std::min(anim.start, anim.end), hi = std::max(anim.start, anim.end);
   std::vector<float> keys = {lo, hi};
+  // Tracks usually share their times (one input accessor): each distinct list is added once
+  // (a differing list usually differs in its size or its first keys, so the check is cheap).
+  std::vector<const std::vector<float>*> added;
+  auto add_track = [&](const std::vector<float>& times) {
+    for (const std::vector<float>* a : added)
+      if (a == &times || *a == times) return;
+    add_times(times, lo, hi, keys);
+    added.push_back(&times);
+  };
   for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
-    add_times(reference_track(anim, reference, i).times, lo, hi, keys);
-    if (const RotationTrack* c = candidate_track(candidate, i)) add_times(c->times, lo, hi, keys);
+    add_track(reference_track(anim, reference, i).times);
+    if (const RotationTrack* c = candidate_track(candidate, i)) add_track(c->times);
   }
   for (const Vec3Channel& ch : anim.translations) add_times(ch.track.times, lo, hi, keys);
   for (const Vec3Channel& ch : anim.scales) add_times(ch.track.times, lo, hi, keys);

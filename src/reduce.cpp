@@ -80,14 +80,22 @@ struct Box {
 // false once no segment i->j whose span covers the point fed can be admissible.
 class Feasibility {
  public:
-  Feasibility(const glm::dquat& start, double t_start, double tolerance, double min_dot,
-              bool constant_speed)
+  // What every start key shares: half the tolerance, its sine, and the farthest a followed
+  // source point can be. Playback of an admissible segment stays within acos(min_dot) (half
+  // angle) of the start, so a point farther than that plus the tolerance cannot be followed.
+  struct Limits {
+    double tol_h, sin_tol_h, rho_limit;
+    Limits(double tolerance, double min_dot)
+        : tol_h(0.5 * tolerance),
+          sin_tol_h(std::sin(tol_h)),
+          rho_limit(std::acos(std::clamp(min_dot, 0.0, 1.0)) + tol_h) {}
+  };
+
+  Feasibility(const glm::dquat& start, double t_start, const Limits& limits, bool constant_speed)
       : inv_(glm::conjugate(start)), t0_(t_start), constant_speed_(constant_speed) {
-    tol_h_ = 0.5 * tolerance;
-    sin_tol_h_ = std::sin(tol_h_);
-    // Playback of an admissible segment stays within acos(min_dot) (half angle) of the start,
-    // so a source point farther than that plus the tolerance cannot be followed.
-    rho_limit_ = std::acos(std::clamp(min_dot, 0.0, 1.0)) + tol_h_;
+    tol_h_ = limits.tol_h;
+    sin_tol_h_ = limits.sin_tol_h;
+    rho_limit_ = limits.rho_limit;
     direction_.reset();
     velocity_.reset();
   }
@@ -246,13 +254,15 @@ std::vector<std::size_t> shortest_path(const Augmented& src, const std::vector<T
   const std::size_t cap = options.max_segment_keys == 0 ? n : options.max_segment_keys;
   const std::size_t per = tracks.empty() ? 1 : static_cast<std::size_t>(tracks[0].grid.per_key);
   std::vector<Feasibility> feasible;
+  std::vector<Feasibility::Limits> limits;
+  for (const TrackSearch& t : tracks) limits.emplace_back(t.tolerance, options.min_dot);
   while (!queue.empty() && parent[n - 1] == ReduceResult::npos) {
     const std::size_t i = queue.front();
     queue.pop_front();
     if (options.max_keys > 0 && depth[i] + 2 > options.max_keys) return {};
     feasible.clear();
     for (std::size_t c = 0; c < tracks.size(); ++c)
-      feasible.emplace_back(src.keys[c][i], src.times[i], tracks[c].tolerance, options.min_dot,
+      feasible.emplace_back(src.keys[c][i], src.times[i], limits[c],
                             options.player != Player::Nlerp);
     // Feeds the key points among the grid points [g0, g1) of every track; false once any track
     // closes. Each point's conditions are necessary on their own, so feeding the keys alone is
@@ -477,11 +487,17 @@ double max_angle_error(std::span<const float> source_times,
                     max_angle_error(source_times, source_values, candidate_times, candidate_values,
                                     Player::Nlerp, subdivisions));
   }
-  std::vector<double> knots;
-  knots.reserve(source_times.size() + candidate_times.size());
-  knots.insert(knots.end(), source_times.begin(), source_times.end());
-  knots.insert(knots.end(), candidate_times.begin(), candidate_times.end());
-  std::sort(knots.begin(), knots.end());
+  std::vector<double> knots(source_times.size() + candidate_times.size());
+  if (std::is_sorted(source_times.begin(), source_times.end()) &&
+      std::is_sorted(candidate_times.begin(), candidate_times.end())) {
+    std::merge(source_times.begin(), source_times.end(), candidate_times.begin(),
+               candidate_times.end(), knots.begin());  // key times are sorted: no sort needed
+  } else {
+    std::copy(source_times.begin(), source_times.end(), knots.begin());
+    std::copy(candidate_times.begin(), candidate_times.end(),
+              knots.begin() + static_cast<std::ptrdiff_t>(source_times.size()));
+    std::sort(knots.begin(), knots.end());
+  }
   knots.erase(std::unique(knots.begin(), knots.end()), knots.end());
   Playback source(source_times, source_values, Player::Slerp);
   Playback candidate(candidate_times, candidate_values, player);
