@@ -28,6 +28,39 @@ const RotationTrack* candidate_track(std::span<const RotationTrack* const> candi
   return i < candidate.size() ? candidate[i] : nullptr;
 }
 
+// Whether `play` plays candidate track i exactly as the reference's track is played (the same
+// keys, blend and normalization): then the reference's value is used and that track adds no
+// error to that play (a lossless clean's tracks, for players that renormalize).
+bool plays_as_reference(const Animation& anim, std::span<const RotationTrack* const> reference,
+                        std::span<const RotationTrack* const> candidate, std::size_t i,
+                        const CandidatePlay& play, const MeasureOptions& options) {
+  if (play.blend != options.reference_blend) return false;
+  const RotationTrack* c = candidate_track(candidate, i);
+  if (!c) return true;
+  if (play.as_decoded != options.reference_as_decoded) return false;
+  const RotationTrack& r = reference_track(anim, reference, i);
+  if (c == &r) return true;
+  if (c->interpolation != r.interpolation || c->interpolation == Interpolation::CubicSpline ||
+      c->times != r.times || c->values.size() != r.values.size())
+    return false;
+  // Keys equal up to their signs play the same rotations exactly: normalizing, the short-arc
+  // choice and slerp's weights are symmetric in each key's sign (all of it negates exactly), and
+  // a rotation matrix is even in q. The one exception, a pair whose dot is zero (no short-arc
+  // flip either way), is refused, with a margin for the rounding of normalized keys.
+  for (std::size_t k = 0; k < c->values.size(); ++k) {
+    const glm::quat& a = c->values[k];
+    const glm::quat& b = r.values[k];
+    const bool flipped = !(a == b);
+    if (flipped && !(a == -b)) return false;
+    if (k > 0 && flipped != !(c->values[k - 1] == r.values[k - 1]) &&
+        std::abs(glm::dot(glm::dvec4(b.x, b.y, b.z, b.w),
+                          glm::dvec4(r.values[k - 1].x, r.values[k - 1].y, r.values[k - 1].z,
+                                     r.values[k - 1].w))) < 1e-9)
+      return false;
+  }
+  return true;
+}
+
 // Per node, the reference's world matrix columns scaled so that a unit column reaches the
 // virtual vertex: the vertex along local axis k sits at shell / |column k|, `shell` away from
 // the joint in model space whatever the accumulated scale. 0 marks a degenerate axis (joint
@@ -145,6 +178,10 @@ struct Measurer {
   const MeasureOptions& options;
   std::span<const CandidatePlay> plays;
   std::vector<bool> differs;  // the candidate may play the node's rotation differently
+  // Per play and track: played as the reference plays it (plays_as_reference); a play with no
+  // other track adds nothing and is skipped.
+  std::vector<std::vector<char>> same;
+  std::vector<char> play_differs;
 
   // The cursors of one block: the reference's, and per play the candidate's (a null entry:
   // the reference's track, played that way; nullopt where the reference's value is used).
@@ -163,7 +200,7 @@ struct Measurer {
       c.cand.emplace_back(tracks);
       for (std::size_t i = 0; i < tracks; ++i) {
         const RotationTrack* track = candidate_track(candidate, i);
-        if (!track && play.blend == options.reference_blend) continue;
+        if (same[c.cand.size() - 1][i]) continue;
         c.cand.back()[i].emplace(track ? *track : reference_track(anim, reference, i), play.blend,
                                  play.as_decoded);
       }
@@ -221,6 +258,7 @@ struct Measurer {
       cand.scale = ref.scale;
       std::fill(worst_deg.begin(), worst_deg.end(), 0.0);
       for (std::size_t p = 0; p < plays.size(); ++p) {
+        if (!play_differs[p]) continue;
         pose_candidate(t, plays[p], cur.cand[p], ref, cand);
         world_matrices(skeleton, cand, world_cand, false);
         for (std::size_t j = 0; j < n; ++j) {
@@ -257,15 +295,30 @@ std::vector<NodeError> measure_worst(const Skeleton& skeleton, const Animation& 
                                      std::span<const CandidatePlay> plays) {
   const std::size_t n = skeleton.parent.size();
   const std::vector<float> grid = dense_grid(anim, reference, candidate, options);
-  Measurer m{skeleton, anim, reference, candidate, options, plays, std::vector<bool>(n, false)};
+  Measurer m{skeleton,
+             anim,
+             reference,
+             candidate,
+             options,
+             plays,
+             std::vector<bool>(n, false),
+             {},
+             std::vector<char>(plays.size(), 0)};
+  for (const CandidatePlay& play : plays) {
+    m.same.emplace_back(anim.rotations.size(), 0);
+    for (std::size_t i = 0; i < anim.rotations.size(); ++i)
+      m.same.back()[i] = plays_as_reference(anim, reference, candidate, i, play, options);
+  }
   std::vector<bool> has_rotation(n, false);
   for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
     const int node = anim.rotations[i].node;
     if (node < 0 || std::size_t(node) >= n) continue;
     has_rotation[node] = true;
-    for (const CandidatePlay& play : plays)
-      if (candidate_track(candidate, i) || play.blend != options.reference_blend)
+    for (std::size_t p = 0; p < plays.size(); ++p)
+      if (!m.same[p][i]) {
         m.differs[node] = true;
+        m.play_differs[p] = 1;
+      }
   }
   // Blocks of the grid in time order, merged in that order: maxima (first time on ties) and
   // sums come out the same whatever the number of jobs (sums up to their rounding).

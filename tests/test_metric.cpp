@@ -168,6 +168,38 @@ TEST(Metric, IdenticalTracksGiveExactlyZero) {
   }
 }
 
+// Keys that differ from the reference's only in their signs (a lossless clean's sign fixes)
+// play the same rotations: exactly zero for a player that renormalizes, and nonzero again when
+// one key really differs. Played as decoded (three.js) the same keys still count.
+TEST(Metric, SignFlippedKeysGiveExactlyZeroAndARealDifferenceDoesNot) {
+  ParentRig r = parent_rig(1.0, 0.5);
+  r.anim.rotations[0].track =
+      linear({0, 0.5f, 1, 1.5f}, {axis_angle(0, 0, 0, 1), axis_angle(50, 0, 0.6, 0.8),
+                                  axis_angle(120, 0.6, 0, 0.8), axis_angle(170, 0, 0, 1)});
+  r.anim.end = 1.5f;
+  const Skeleton sk = make_skeleton(r.doc);
+  RotationTrack flipped = r.anim.rotations[0].track;
+  flipped.values[1] = -flipped.values[1];
+  flipped.values[3] = -flipped.values[3];
+  const RotationTrack* cand[] = {&flipped};
+  const RotationTrack* none[] = {nullptr};
+  for (const NodeError& e : measure(sk, r.anim, none, cand)) {
+    EXPECT_EQ(e.max_object_mm, 0.0);
+    EXPECT_EQ(e.max_angle_deg, 0.0);
+  }
+  RotationTrack moved = flipped;
+  moved.values[2] = glm::normalize(moved.values[2] * axis_angle(0.01, 1, 0, 0));
+  const RotationTrack* moved_cand[] = {&moved};
+  const NodeError e = measure(sk, r.anim, none, moved_cand)[1];
+  EXPECT_NEAR(e.max_angle_deg, 0.01, 1e-4);
+  EXPECT_NEAR(e.max_object_mm, chord_mm(0.03, 0.01), 1e-5);  // the joint's own shell
+  MeasureOptions decoded;
+  decoded.candidate_as_decoded = true;
+  const double as_decoded = measure(sk, r.anim, none, cand, decoded)[1].max_object_mm;
+  EXPECT_GT(as_decoded, 0.0);  // float keys' lengths are not exactly one
+  EXPECT_LT(as_decoded, 1e-4);
+}
+
 // The source played with nlerp instead of slerp, keys 90 degrees apart: zero at the keys, the
 // timing error between them (0.918815 degrees at its peak, t = 0.2175 and 0.7825; see
 // QuatNlerp.TimingErrorAgainstSlerp) is only visible on a dense grid.
