@@ -336,7 +336,7 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
     t.constant = c.constant;
     t.dropped = c.dropped;
     t.tolerance_rad = c.tolerance_rad;
-    t.played = c.played;
+    t.played = c.played();
     rc.track = std::move(c.write);
     rc.encoding = c.encoding;
     rc.meshopt_bits = c.meshopt_bits;

@@ -77,13 +77,25 @@ bool meshopt_allowed(const CleanOptions& o) {
   return o.write.meshopt && (o.quantize == QuantizeMode::Auto || o.quantize == QuantizeMode::Int16);
 }
 
+// Keys a player reads exactly as written.
+void set_keys(Candidate& c, Interpolation interp, std::vector<float> times,
+              std::vector<glm::quat> values) {
+  c.write.interpolation = interp;
+  c.write.times = std::move(times);
+  c.write.values = std::move(values);
+  c.decoded.reset();
+}
+
+// Keys a player reads decoded from what is written (meshopt's filter).
 void set_keys(Candidate& c, Interpolation interp, std::vector<float> times,
               std::vector<glm::quat> write, std::vector<glm::quat> played) {
-  c.write.interpolation = c.played.interpolation = interp;
+  c.write.interpolation = interp;
   c.write.times = times;
-  c.played.times = std::move(times);
   c.write.values = std::move(write);
-  c.played.values = std::move(played);
+  c.decoded = RotationTrack{};
+  c.decoded->interpolation = interp;
+  c.decoded->times = std::move(times);
+  c.decoded->values = std::move(played);
 }
 
 // Tries the meshopt filter on keys chosen for its own bound; keeps it when it fits.
@@ -130,7 +142,7 @@ Candidate compress_linear(const RotationTrack& src, double tol, bool keep_durati
   Candidate c;
   c.encoding = ct.encoding;
   c.constant = ct.constant;
-  set_keys(c, Interpolation::Linear, ct.times, ct.values, ct.values);
+  set_keys(c, Interpolation::Linear, ct.times, ct.values);
   if (meshopt_allowed(o)) prefer_meshopt(c, src, tol, o, co.reduce);
   return c;
 }
@@ -153,14 +165,14 @@ Candidate compress_step(const RotationTrack& src, double tol, const CleanOptions
     Candidate c;
     c.encoding = enc;
     if (enc == Encoding::Float) {
-      set_keys(c, Interpolation::Step, times, values, values);
+      set_keys(c, Interpolation::Step, times, values);
     } else {
       QuantizeOptions qo;
       qo.tolerance_rad = tol - merge_tol;
       qo.min_dot = 0.0;  // STEP keys are never blended: no direction to keep
       auto q = quantize_keys(values, enc, qo);
       if (!q || step_error(src, times, q->decoded) > tol) continue;
-      set_keys(c, Interpolation::Step, times, q->decoded, q->decoded);
+      set_keys(c, Interpolation::Step, times, q->decoded);
     }
     if (!best || encoded_bytes(c.write.times.size(), enc) <
                      encoded_bytes(best->write.times.size(), best->encoding))
@@ -225,7 +237,7 @@ void Compressor::prefer_stored(std::size_t i, Candidate& c) const {
   const double tol = c.tolerance_rad;
   if (max_length_distortion(st.track.values) > tol) return;
   c = Candidate{};
-  c.write = c.played = st.track;
+  c.write = st.track;
   c.encoding = st.encoding;
   c.tolerance_rad = tol;
 }
@@ -244,7 +256,7 @@ Candidate Compressor::compress_one(std::size_t i, double tol) const {
   if (options.drop_rest && c.constant && at_rest(src, skeleton.rest_rotation[node], tol)) {
     c.dropped = true;
     const glm::quat rest(skeleton.rest_rotation[node]);
-    set_keys(c, Interpolation::Linear, {src.times.front()}, {rest}, {rest});
+    set_keys(c, Interpolation::Linear, {src.times.front()}, {rest});
     c.encoding = Encoding::Float;
     c.meshopt_bits = 0;
   }
@@ -259,9 +271,9 @@ std::vector<Candidate> Compressor::run(std::span<const NodeTolerance> tols) cons
     const RotationTrack& src = cleaned[i];
     const int node = anim.rotations[i].node;
     if (!compressible(src) || node < 0 || static_cast<std::size_t>(node) >= tols.size()) {
-      out[i].write = out[i].played = src;
+      out[i].write = src;
     } else if (i < stored.size() && stored[i].keep) {
-      out[i].write = out[i].played = stored[i].track;
+      out[i].write = stored[i].track;
       out[i].encoding = stored[i].encoding;
     } else if (options.shared_times && src.interpolation == Interpolation::Linear) {
       shared.push_back(i);
@@ -373,13 +385,14 @@ void Compressor::run_shared(const std::vector<std::size_t>& idx,
     Candidate& c = out[idx[k]];
     c.encoding = q.encoding;
     c.tolerance_rad = tol;
-    set_keys(c, Interpolation::Linear, kept, q.decoded, q.decoded);
+    set_keys(c, Interpolation::Linear, kept, q.decoded);
     if (meshopt_allowed(options))
       if (auto m = try_meshopt(src, kept, values[k], tol, options.player, ro.subdivisions)) {
         c.encoding = Encoding::Int16;
         c.meshopt_bits = m->first;
         c.write.values = values[k];
-        c.played.values = std::move(m->second);
+        c.decoded = c.write;
+        c.decoded->values = std::move(m->second);
       }
   }
 }
@@ -405,7 +418,7 @@ void fingerprint(const std::vector<Candidate>& cands, std::uint64_t out[2]) {
     }
   };
   for (const Candidate& c : cands) {
-    const RotationTrack& t = c.played;
+    const RotationTrack& t = c.played();
     mix(static_cast<std::uint64_t>(t.interpolation) << 56 ^ t.times.size() << 28 ^ t.values.size());
     words(t.times.data(), t.times.size() * sizeof(float));
     words(t.values.data(), t.values.size() * sizeof(glm::quat));
@@ -437,7 +450,7 @@ std::vector<NodeError> Compressor::measure_fresh(const std::vector<Candidate>& c
   std::vector<const RotationTrack*> ref, cand;
   for (std::size_t i = 0; i < cands.size(); ++i) {
     ref.push_back(&reference[i]);
-    cand.push_back(&cands[i].played);
+    cand.push_back(&cands[i].played());
   }
   MeasureOptions mo;
   mo.shell_mm = options.shell_mm;

@@ -4,6 +4,7 @@
 // of an animation (in parallel) and measures the full pose of the result.
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -16,13 +17,16 @@ namespace rotclean::detail {
 
 // One track as the pipeline would store it.
 struct Candidate {
-  RotationTrack write;   // what the writer stores (meshopt: the keys it filters)
-  RotationTrack played;  // what a player reads
+  RotationTrack write;  // what the writer stores (meshopt: the keys it filters)
+  // What a player reads when it is not `write` (meshopt's decoded keys); see played().
+  std::optional<RotationTrack> decoded;
   Encoding encoding = Encoding::Float;
   int meshopt_bits = 0;
   bool constant = false;
   bool dropped = false;
   double tolerance_rad = 0.0;
+
+  const RotationTrack& played() const { return decoded ? *decoded : write; }
 };
 
 // Whether compression may rewrite the track (LINEAR or STEP, with keys).
