@@ -77,14 +77,14 @@ GlbParts parse_glb(std::span<const std::uint8_t> bytes) {
   return parts;
 }
 
-std::vector<std::uint8_t> make_glb(std::string_view json, std::span<const std::uint8_t> bin,
-                                   bool with_bin) {
+GlbFrame glb_frame(std::string_view json, std::size_t bin_size, bool with_bin) {
   const std::size_t json_len = (json.size() + 3) & ~std::size_t(3);
-  const std::size_t bin_len = (bin.size() + 3) & ~std::size_t(3);
+  const std::size_t bin_len = (bin_size + 3) & ~std::size_t(3);
   const std::size_t total = 12 + 8 + json_len + (with_bin ? 8 + bin_len : 0);
   if (total > 0xFFFFFFFFull) throw GlbError("the output exceeds the 4 GiB GLB limit");
-  std::vector<std::uint8_t> out(total, 0);
-  std::uint8_t* p = out.data();
+  GlbFrame f;
+  f.head.assign(20 + json_len + (with_bin ? 8 : 0), 0);
+  std::uint8_t* p = f.head.data();
   std::memcpy(p, "glTF", 4);
   put_u32(p + 4, 2);
   put_u32(p + 8, std::uint32_t(total));
@@ -93,10 +93,20 @@ std::vector<std::uint8_t> make_glb(std::string_view json, std::span<const std::u
   if (!json.empty()) std::memcpy(p + 20, json.data(), json.size());
   std::memset(p + 20 + json.size(), ' ', json_len - json.size());
   if (with_bin) {
-    std::uint8_t* b = p + 20 + json_len;
-    put_u32(b, std::uint32_t(bin_len));
-    put_u32(b + 4, kBinChunk);
-    if (!bin.empty()) std::memcpy(b + 8, bin.data(), bin.size());  // padding stays zero
+    put_u32(p + 20 + json_len, std::uint32_t(bin_len));
+    put_u32(p + 24 + json_len, kBinChunk);
+    f.tail_zeros = bin_len - bin_size;
+  }
+  return f;
+}
+
+std::vector<std::uint8_t> make_glb(std::string_view json, std::span<const std::uint8_t> bin,
+                                   bool with_bin) {
+  GlbFrame f = glb_frame(json, bin.size(), with_bin);
+  std::vector<std::uint8_t> out = std::move(f.head);
+  if (with_bin) {
+    out.insert(out.end(), bin.begin(), bin.end());
+    out.insert(out.end(), f.tail_zeros, 0);
   }
   return out;
 }

@@ -27,6 +27,15 @@ struct GlbParts {
 // Views into `bytes` (which must outlive the result). Throws GlbError.
 GlbParts parse_glb(std::span<const std::uint8_t> bytes);
 
+// The bytes of that GLB around its BIN chunk's data, for a writer that stores the data without
+// first copying it into one block: `head` is the header, the JSON chunk and the BIN chunk's
+// header (when with_bin); then come the data and `tail_zeros` zero bytes of padding.
+struct GlbFrame {
+  std::vector<std::uint8_t> head;
+  std::size_t tail_zeros = 0;
+};
+GlbFrame glb_frame(std::string_view json, std::size_t bin_size, bool with_bin);
+
 std::vector<std::uint8_t> make_glb(std::string_view json, std::span<const std::uint8_t> bin,
                                    bool with_bin);
 

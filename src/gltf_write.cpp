@@ -174,7 +174,15 @@ struct Builder {
   // New accessors (JSON with "bufferView" relative to the new views) and their data.
   std::vector<json> new_accessors;
   std::vector<NewView> new_views;
-  std::map<std::string, int> accessor_by_content;
+  // Accessors written so far by their JSON, storage and a fingerprint of their bytes; each entry
+  // says where its bytes are, so that a match is confirmed byte for byte (the bytes themselves
+  // are not kept a second time as a key).
+  struct StoredAccessor {
+    int index;
+    int view;  // -1: no bytes
+    std::size_t offset;
+  };
+  std::map<std::string, std::vector<StoredAccessor>> accessor_by_content;
   std::map<int, int> copied_output;  // old output accessor -> new accessor
   // (stride, filter, componentType) -> the new compressed view holding such accessors.
   std::map<std::tuple<std::size_t, int, int>, int> compressed_view;
@@ -256,12 +264,34 @@ struct Builder {
   // A new tightly packed accessor, shared with any earlier one of identical content. Compressed
   // accessors of one stride and filter share one bufferView (one stream, as gltfpack does): each
   // stream costs a header and a 32-byte tail, which on short tracks is a large part of the data.
+  static std::string fingerprint(std::span<const std::uint8_t> bytes) {
+    std::uint64_t h[2] = {0x9E3779B97F4A7C15ull, 0xC2B2AE3D27D4EB4Full};
+    for (std::size_t k = 0; k < bytes.size(); k += 8) {
+      std::uint64_t w = 0;
+      std::memcpy(&w, bytes.data() + k, std::min<std::size_t>(8, bytes.size() - k));
+      h[0] = (h[0] ^ w) * 0xFF51AFD7ED558CCDull;
+      h[0] ^= h[0] >> 33;
+      h[1] = (h[1] + w) * 0xC4CEB9FE1A85EC53ull;
+      h[1] ^= h[1] >> 29;
+    }
+    return std::string(reinterpret_cast<const char*>(h), sizeof h) + std::to_string(bytes.size());
+  }
+
+  bool same_bytes(const StoredAccessor& s, std::span<const std::uint8_t> bytes) const {
+    if (s.view < 0) return bytes.empty();
+    const std::vector<std::uint8_t>& v = new_views[std::size_t(s.view) - kept_views].bytes;
+    return s.offset <= v.size() && bytes.size() <= v.size() - s.offset &&
+           std::equal(bytes.begin(), bytes.end(), v.begin() + std::ptrdiff_t(s.offset));
+  }
+
   int add_accessor(json a, std::vector<std::uint8_t> bytes, Storage storage = {}) {
     std::string key = a.dump();
     key += '/' + std::to_string(storage.meshopt_stride) + detail::to_string(storage.filter) + '/';
-    key.append(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-    auto found = accessor_by_content.find(key);
-    if (found != accessor_by_content.end()) return found->second;
+    key += fingerprint(bytes);
+    std::vector<StoredAccessor>& same_key = accessor_by_content[key];
+    for (const StoredAccessor& s : same_key)
+      if (same_bytes(s, bytes)) return s.index;
+    StoredAccessor stored{0, -1, 0};
     if (!bytes.empty() && storage.meshopt_stride > 0) {
       // Like data with like (times apart from byte quaternions of the same stride).
       const auto group =
@@ -271,14 +301,17 @@ struct Builder {
         view = compressed_view.emplace(group, new_view({}, storage)).first;
       std::vector<std::uint8_t>& stream = new_views[std::size_t(view->second) - kept_views].bytes;
       if (!stream.empty()) a["byteOffset"] = stream.size();  // a multiple of the stride
+      stored = {0, view->second, stream.size()};
       stream.insert(stream.end(), bytes.begin(), bytes.end());
       a["bufferView"] = view->second;
     } else if (!bytes.empty()) {
-      a["bufferView"] = new_view(std::move(bytes), storage);
+      stored.view = new_view(std::move(bytes), storage);
+      a["bufferView"] = stored.view;
     }
     new_accessors.push_back(std::move(a));
     const int index = int(kept_accessors + new_accessors.size() - 1);
-    accessor_by_content.emplace(std::move(key), index);
+    stored.index = index;
+    same_key.push_back(stored);
     return index;
   }
 
@@ -557,13 +590,21 @@ struct Builder {
       fallback_length += v["byteLength"].get<std::size_t>();
       ++compressed_views;
     };
+    // The output buffer is reserved once at its largest size (untouched pages of a large
+    // allocation cost no memory), so it is not copied as it grows.
+    std::size_t most = 0;
+    for (const NewView& nv : new_views) most += nv.bytes.size() + 3;
+    if (safe && !src.model.buffers.empty()) most += src.model.buffers[0].data.size();
+    for (const auto& b : src.model.buffers)
+      if (!safe) most += b.data.size() + 3 * old_view_count;
+    bin.reserve(most);
     if (safe) {
       if (!src.model.buffers.empty()) {
         if (!src.placeholder_buffers.empty() && src.placeholder_buffers[0])
           internal(
               "buffer 0 is an EXT_meshopt_compression fallback without data, and an "
               "extension this writer does not know keeps every buffer in place");
-        bin = src.model.buffers[0].data;
+        bin.assign(src.model.buffers[0].data.begin(), src.model.buffers[0].data.end());
       }
       for (std::size_t i = 0; i < old_view_count; ++i) {
         views.push_back(old_views[i]);
@@ -640,9 +681,11 @@ struct Builder {
         v["extensions"][detail::kMeshoptExtension] = std::move(e);
         put_compressed(v, compressed);
         views.push_back(std::move(v));
+        std::vector<std::uint8_t>().swap(nv.bytes);  // in the buffer now
         continue;
       }
       put_plain(bytes);
+      std::vector<std::uint8_t>().swap(nv.bytes);
     }
     if (views.empty())
       j.erase("bufferViews");
@@ -763,6 +806,12 @@ struct Transaction {
   }
 
   void add(const fs::path& final, std::span<const std::uint8_t> bytes) {
+    const std::span<const std::uint8_t> one[1] = {bytes};
+    add(final, one);
+  }
+
+  // The file `final` made of `pieces`, one after the other.
+  void add(const fs::path& final, std::span<const std::span<const std::uint8_t>> pieces) {
     const fs::path dir = final.parent_path().empty() ? fs::path(".") : final.parent_path();
     std::string tmpl = (dir / ("." + final.filename().string() + ".rotclean-XXXXXX")).string();
     std::vector<char> name(tmpl.begin(), tmpl.end());
@@ -771,18 +820,20 @@ struct Transaction {
     if (fd < 0) fail(final, "cannot create a file in " + dir.string(), errno);
     entries.push_back({fs::path(name.data()), final});
     ::fchmod(fd, 0644);
-    const std::uint8_t* p = bytes.data();
-    std::size_t left = bytes.size();
-    while (left > 0) {
-      const ssize_t n = ::write(fd, p, left);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) {
-        const int err = n < 0 ? errno : ENOSPC;
-        ::close(fd);
-        fail(final, "write failed", err);
+    for (std::span<const std::uint8_t> bytes : pieces) {
+      const std::uint8_t* p = bytes.data();
+      std::size_t left = bytes.size();
+      while (left > 0) {
+        const ssize_t n = ::write(fd, p, left);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+          const int err = n < 0 ? errno : ENOSPC;
+          ::close(fd);
+          fail(final, "write failed", err);
+        }
+        p += n;
+        left -= std::size_t(n);
       }
-      p += n;
-      left -= std::size_t(n);
     }
     if (::fsync(fd) != 0) {
       const int err = errno;
@@ -868,12 +919,16 @@ void write(const Document& doc, const fs::path& out, const WriteOptions& options
   tx.out_name = name;
   if (ext == ".glb") {
     Plan plan = make_plan(doc, Target::Glb, name, options);
-    std::vector<std::uint8_t> bytes;
+    // Header and JSON, the buffer as it is, its padding: the buffer is not copied again.
+    detail::GlbFrame frame;
     try {
-      bytes = detail::make_glb(dump(plan.j, -1, name), plan.bin, !plan.bin.empty());
+      frame = detail::glb_frame(dump(plan.j, -1, name), plan.bin.size(), !plan.bin.empty());
     } catch (const detail::GlbError& e) {
       throw OutputError(name + ": " + e.what());
     }
+    const std::uint8_t zeros[4] = {0, 0, 0, 0};
+    const std::span<const std::uint8_t> pieces[3] = {
+        frame.head, plan.bin, {zeros, frame.tail_zeros}};
     // Files the GLB could not embed (images of unknown type) go beside it.
     for (const FileCopy& c : plan.copies) {
       const fs::path to = dir / uri_decode(c.uri);
@@ -881,7 +936,7 @@ void write(const Document& doc, const fs::path& out, const WriteOptions& options
       fs::create_directories(to.parent_path(), ec);
       tx.add(to, read_file(c.from, name));
     }
-    tx.add(out, bytes);
+    tx.add(out, pieces);
     tx.commit();
     return;
   }
