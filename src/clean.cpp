@@ -20,6 +20,8 @@
 
 #include "clean_compress.hpp"
 #include "rotclean/error.hpp"
+#include "rotclean/gltf_io.hpp"
+#include "rotclean/meshopt_quat.hpp"
 #include "rotclean/quat.hpp"
 #include "rotclean/sample.hpp"
 #include "rotclean/skeleton.hpp"
@@ -363,6 +365,43 @@ bool same_file(const fs::path& a, const fs::path& b) {
   return ca == cb;
 }
 
+// --meshopt where the extension does not pay: the file written without it, from the same keys
+// (a filtered track stored as the 16-bit keys a player decodes from it, so what was measured
+// is what is stored), is compared with the file written with it, and the smaller one kept. On
+// small files the extension's own JSON and the streams' headers can outweigh what they save.
+WriteOptions smaller_of_meshopt_or_plain(Document& doc, CleanReport& report, WriteOptions wo) {
+  if (!wo.meshopt) return wo;
+  const std::size_t with = write_glb_to_memory(doc, wo).size();
+  std::vector<std::pair<RotationChannel*, RotationTrack>> filtered;  // and their written keys
+  for (Animation& anim : doc.animations)
+    for (RotationChannel& rc : anim.rotations)
+      if (rc.meshopt_bits > 0 && !rc.remove) {
+        filtered.emplace_back(&rc, rc.track);
+        rc.track.values = meshopt_quat_roundtrip(rc.track.values, rc.meshopt_bits);
+      }
+  std::vector<int> bits;
+  for (auto& [rc, written] : filtered) {
+    bits.push_back(rc->meshopt_bits);
+    rc->meshopt_bits = 0;
+  }
+  WriteOptions plain = wo;
+  plain.meshopt = false;
+  const std::size_t without = write_glb_to_memory(doc, plain).size();
+  if (without < with) {
+    for (AnimationReport& ar : report.animations)
+      for (ChannelReport& cr : ar.channels) cr.meshopt_bits = 0;
+    report.warnings.push_back("--meshopt: the file is smaller without EXT_meshopt_compression (" +
+                              std::to_string(without) + " bytes against " + std::to_string(with) +
+                              "): written without it, from the same keys");
+    return plain;
+  }
+  for (std::size_t k = 0; k < filtered.size(); ++k) {  // the extension pays: as it was
+    filtered[k].first->track = std::move(filtered[k].second);
+    filtered[k].first->meshopt_bits = bits[k];
+  }
+  return wo;
+}
+
 }  // namespace
 
 CleanReport clean_file(const fs::path& in, const fs::path& out, const CleanOptions& options,
@@ -376,7 +415,7 @@ CleanReport clean_file(const fs::path& in, const fs::path& out, const CleanOptio
   load_options.strict = options.strict;
   Document doc = load(in, load_options);
   CleanReport report = clean_document(doc, options);
-  write(doc, out, options.write);
+  write(doc, out, smaller_of_meshopt_or_plain(doc, report, options.write));
   report.input = in.string();
   report.output = out.string();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
