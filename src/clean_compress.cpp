@@ -217,6 +217,7 @@ int promote(const Compressor& comp, const std::vector<double>& bound, Pass& pass
   for (std::size_t i : order) {
     std::vector<Candidate> trial = pass.cands;
     trial[i] = looser[i];
+    comp.one_key_constants(trial);  // as run() leaves every set of tracks
     if (stored_bytes(trial) >= stored_bytes(pass.cands)) continue;
     ++evaluations;
     if (!within(object_mm(comp.measure(trial, 0.0)), bound, kTarget)) continue;

@@ -291,8 +291,48 @@ std::vector<Candidate> Compressor::run(std::span<const NodeTolerance> tols) cons
   } else if (options.reduce) {
     share_source_times(out);
   }
+  one_key_constants(out);
   if (options.drop_rest) keep_duration_and_channels(anim, out, cleaned);
   return out;
+}
+
+// A track whose keys are all the same value (a constant one keeps a second key for the
+// animation's duration; a quantized one can come out so) plays that value at every time with
+// one key. Only the duration needs more: a player takes the clip's length from its longest
+// input. So where another channel spans the animation, such tracks keep one key each (and can
+// share one single-time input); where none does, the first of them keeps its keys.
+void Compressor::one_key_constants(std::vector<Candidate>& out) const {
+  if (options.shared_times) return;  // one input for every track was asked for
+  auto all_equal = [](const std::vector<glm::quat>& v) {
+    for (const glm::quat& q : v)
+      if (!(q == v.front())) return false;
+    return true;
+  };
+  std::vector<std::size_t> still;
+  bool spanned = false;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const Candidate& c = out[i];
+    if (c.dropped) continue;
+    const RotationTrack& w = c.write;
+    const bool blend =
+        w.interpolation == Interpolation::Linear || w.interpolation == Interpolation::Step;
+    if (blend && w.times.size() >= 2 && w.values.size() == w.times.size() && all_equal(w.values) &&
+        (!c.decoded || all_equal(c.decoded->values))) {
+      still.push_back(i);
+    } else if (covers(w.times, anim)) {
+      spanned = true;
+    }
+  }
+  for (const Vec3Channel& t : anim.translations) spanned = spanned || covers(t.track.times, anim);
+  for (const Vec3Channel& t : anim.scales) spanned = spanned || covers(t.track.times, anim);
+  for (std::size_t k = spanned ? 0 : 1; k < still.size(); ++k) {
+    Candidate& c = out[still[k]];
+    for (RotationTrack* t : {&c.write, c.decoded ? &*c.decoded : nullptr})
+      if (t) {
+        t->times.resize(1);
+        t->values.resize(1);
+      }
+  }
 }
 
 // Reduced keys carry their own time input (4 bytes a key), while tracks that keep their

@@ -65,6 +65,9 @@ struct Compressor {
   // is smaller, counting the group's shared input once.
   void share_source_times(std::vector<Candidate>& out) const;
 
+  // A constant track's second key, where another channel keeps the animation's duration.
+  void one_key_constants(std::vector<Candidate>& out) const;
+
   // --shared-times: every LINEAR track played at the union of their key times (exact for a
   // slerp track: its keys' arcs are subdivided, not changed), reduced to one common set.
   void run_shared(const std::vector<std::size_t>& idx, std::span<const NodeTolerance> tols,

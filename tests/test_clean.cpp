@@ -336,6 +336,38 @@ TEST(Clean, NlerpResamplingErrorMatchesTheClosedForm) {
   EXPECT_LE(clean_document(doc, options).totals.max_angle_deg, 1e-3);
 }
 
+// Constant tracks: one key each where another channel keeps the animation's duration; where
+// none does, exactly one keeps its pair, so the clip's length (a player's longest input) stays.
+// The poses are the source's (the constant value is held at every time either way).
+TEST(Clean, ConstantTracksKeepOneKeyWhileTheDurationStays) {
+  const glm::quat still = glm::angleAxis(0.3f, glm::vec3(0, 0, 1));
+  const glm::quat moved = glm::angleAxis(0.9f, glm::vec3(0, 0, 1));
+  for (bool moving : {true, false}) {
+    Document doc = two_node_doc();
+    Animation anim;
+    const int a = add_child_node(doc, "a"), b = add_child_node(doc, "b");
+    add_rotation(anim, a, track(Interpolation::Linear, {0.0f, 1.0f, 2.0f}, {still, still, still}));
+    add_rotation(anim, b, track(Interpolation::Linear, {0.0f, 2.0f}, {still, still}));
+    if (moving) add_rotation(anim, 1, track(Interpolation::Linear, {0.0f, 2.0f}, {still, moved}));
+    doc.animations.push_back(std::move(anim));
+    CleanOptions options;
+    const CleanReport report = clean_document(doc, options);
+    EXPECT_EQ(report.animations[0].nodes_over_budget, 0u);
+    const Animation& out = doc.animations[0];
+    std::size_t pairs = 0;
+    float end = 0.0f;
+    for (const RotationChannel& rc : out.rotations) {
+      end = std::max(end, rc.track.times.back());
+      if (rc.node == 1) continue;
+      EXPECT_LE(rc.track.times.size(), 2u);
+      pairs += rc.track.times.size() == 2;
+      for (const glm::quat& q : rc.track.values) EXPECT_GT(std::abs(dot(q, still)), 0.99999);
+    }
+    EXPECT_EQ(end, 2.0f) << "the duration";
+    EXPECT_EQ(pairs, moving ? 0u : 1u) << (moving ? "a moving track spans it" : "one keeps it");
+  }
+}
+
 TEST(Clean, BadOptionsAreUsageErrors) {
   Document doc = doc_with(track(Interpolation::Linear, {0.0f, 1.0f}, {about_z(0), about_z(9)}));
   CleanOptions options = exact();

@@ -143,7 +143,9 @@ TEST_P(Rig, Rate30IsValid) {
       if (rc.track.interpolation == Interpolation::Step) continue;
       EXPECT_EQ(rc.track.interpolation, Interpolation::Linear);
       ASSERT_FALSE(rc.track.times.empty());
-      EXPECT_EQ(rc.track.times.back(), source_.animations[a].end);
+      // A constant track may be one key (another channel keeps the duration, checked above);
+      // a moving one spans the animation.
+      if (rc.track.times.size() > 1) EXPECT_EQ(rc.track.times.back(), source_.animations[a].end);
     }
   }
 }
