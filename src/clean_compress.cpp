@@ -200,14 +200,15 @@ int promote(const Compressor& comp, const std::vector<double>& bound, Pass& pass
   std::vector<Candidate> looser(tracks);
   std::vector<std::size_t> saving(tracks, 0);
   auto bytes = [](const Candidate& c) { return encoded_bytes(c.write.times.size(), c.encoding); };
+  const std::size_t total = stored_bytes(pass.cands);
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
     if (c.tolerance_rad <= 0.0 || c.dropped) return;
     looser[i] = comp.compress_one(i, 2.0 * c.tolerance_rad);
     if (bytes(looser[i]) < bytes(c)) saving[i] = bytes(c) - bytes(looser[i]);
+    if (saving[i] == 0 || 50 * saving[i] < total) looser[i] = Candidate{};  // not tried: free it
   });
   std::vector<std::size_t> order;
-  const std::size_t total = stored_bytes(pass.cands);
   for (std::size_t i = 0; i < tracks; ++i)
     if (saving[i] > 0 && 50 * saving[i] >= total) order.push_back(i);
   std::stable_sort(order.begin(), order.end(),
