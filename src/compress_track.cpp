@@ -112,40 +112,44 @@ void fill_every_key_search(const Track& t, Encoding enc, CompressMemo::Search& s
   s.done = true;
 }
 
-// The code search over r's keys within `budget`, accepted when the decoded keys played
-// against the source (plus what a player that does not renormalize adds, playback.hpp) fit.
-// Sets c.values, c.codes and c.max_angle_rad; false when the encoding does not fit.
-bool quantize_into(const Track& t, const ReduceResult& r, Encoding enc, double budget,
-                   bool memoized, CompressedTrack& c) {
-  const Player player = t.options.reduce.player;
-  const int sub = t.options.reduce.subdivisions;
+// The code search over r's keys within `budget` (reusing the memo's every-key codes where that
+// is exact), accepted when the decoded keys played against the source, plus what a player that
+// does not renormalize adds (playback.hpp), fit. Sets c.values, c.codes and c.max_angle_rad.
+bool quantize_fresh(const Track& t, const ReduceResult& r, Encoding enc, double budget,
+                    CompressedTrack& c) {
   QuantizeOptions qo;
   qo.tolerance_rad = budget;
-  if (!memoized) {
-    // Keys the memo's every-key search already coded keep their codes where that is exact.
-    // Reduced keys are source keys when no midpoint was inserted (r.inserted is the same at
-    // every tolerance), so the every-key set is keep_every_key()'s.
-    std::optional<detail::KnownCodes> known;
-    if (t.memo && t.options.reduce_keys && r.inserted == 0 &&
-        r.source_index.size() == r.values.size()) {
-      CompressMemo::Search& s = t.memo->search(enc, false);
-      if (!s.done && enc == Encoding::Int16 && 2 * r.values.size() >= t.values.size())
-        fill_every_key_search(t, enc, s);  // once: later reductions reuse its codes
-      if (s.done) known = detail::KnownCodes{t.values, s.codes, s.free, r.source_index};
-    }
-    double failed = 0.0;
-    std::optional<QuantizedTrack> q =
-        detail::quantize_search(r.values, enc, qo, failed, known ? &*known : nullptr);
-    if (!q) return false;
-    c.max_angle_rad = max_angle_error(t.times, t.values, r.times, q->decoded, player, sub);
-    if (!(c.max_angle_rad + max_length_distortion(q->decoded) <= budget)) return false;
-    c.values = std::move(q->decoded);
-    c.codes = std::move(q->codes);
-    return true;
+  // Reduced keys are source keys when no midpoint was inserted (r.inserted is the same at every
+  // tolerance), so the every-key set is keep_every_key()'s.
+  std::optional<detail::KnownCodes> known;
+  if (t.memo && t.options.reduce_keys && r.inserted == 0 &&
+      r.source_index.size() == r.values.size()) {
+    CompressMemo::Search& s = t.memo->search(enc, false);
+    if (!s.done && enc == Encoding::Int16 && 2 * r.values.size() >= t.values.size())
+      fill_every_key_search(t, enc, s);  // once: later reductions reuse its codes
+    if (s.done) known = detail::KnownCodes{t.values, s.codes, s.free, r.source_index};
   }
+  double failed = 0.0;
+  std::optional<QuantizedTrack> q =
+      detail::quantize_search(r.values, enc, qo, failed, known ? &*known : nullptr);
+  if (!q) return false;
+  c.max_angle_rad = max_angle_error(t.times, t.values, r.times, q->decoded, t.options.reduce.player,
+                                    t.options.reduce.subdivisions);
+  if (!(c.max_angle_rad + max_length_distortion(q->decoded) <= budget)) return false;
+  c.values = std::move(q->decoded);
+  c.codes = std::move(q->codes);
+  return true;
+}
+
+// The same for a key set the memo searches once (every key of the reduction or of the source):
+// the codes are the memo's, only the acceptance depends on `budget`.
+bool quantize_memoized(const Track& t, const ReduceResult& r, Encoding enc, double budget,
+                       CompressedTrack& c) {
   CompressMemo::Search& s = t.memo->search(enc, !t.options.reduce_keys);
   if (budget < s.fails_below) return false;
   if (!s.done) {
+    QuantizeOptions qo;
+    qo.tolerance_rad = budget;
     double failed = 0.0;
     s.free.clear();
     std::optional<QuantizedTrack> q =
@@ -155,7 +159,8 @@ bool quantize_into(const Track& t, const ReduceResult& r, Encoding enc, double b
       s.fails_below = std::max(s.fails_below, failed);
       return false;
     }
-    s.played_error = max_angle_error(t.times, t.values, r.times, q->decoded, player, sub);
+    s.played_error = max_angle_error(t.times, t.values, r.times, q->decoded,
+                                     t.options.reduce.player, t.options.reduce.subdivisions);
     s.length_error = max_length_distortion(q->decoded);
     s.max_angle_rad = q->max_angle_rad;
     s.codes = std::move(q->codes);
@@ -211,7 +216,9 @@ CompressedTrack compress_track(std::span<const float> times, std::span<const glm
       c.values = r.values;
       // reduce measured exactly this (same grid, same keys); kept-every-key tracks were not.
       c.max_angle_rad = options.reduce_keys ? r.max_angle_rad : plain_float_error(t, r);
-    } else if (!quantize_into(t, r, enc, budget, memo && (kept_all || !options.reduce_keys), c)) {
+    } else if (!(memo && (kept_all || !options.reduce_keys)
+                     ? quantize_memoized(t, r, enc, budget, c)
+                     : quantize_fresh(t, r, enc, budget, c))) {
       continue;
     }
     c.encoding = enc;
