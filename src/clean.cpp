@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <set>
 #include <string>
 #include <system_error>
@@ -414,8 +415,29 @@ CleanReport clean_file(const fs::path& in, const fs::path& out, const CleanOptio
   LoadOptions load_options;
   load_options.strict = options.strict;
   Document doc = load(in, load_options);
+  // --meshopt chooses keys for the filter; a plain clean may still store fewer bytes in all
+  // (the extension's JSON and stream headers, keys chosen by their uncompressed size): both are
+  // made and the smaller file is written.
+  std::optional<Document> plain_doc;
+  if (options.write.meshopt) plain_doc = doc;
   CleanReport report = clean_document(doc, options);
-  write(doc, out, smaller_of_meshopt_or_plain(doc, report, options.write));
+  WriteOptions wo = smaller_of_meshopt_or_plain(doc, report, options.write);
+  if (plain_doc) {
+    CleanOptions po = options;
+    po.write.meshopt = false;
+    CleanReport plain_report = clean_document(*plain_doc, po);
+    const std::size_t chosen = write_glb_to_memory(doc, wo).size();
+    const std::size_t plain = write_glb_to_memory(*plain_doc, po.write).size();
+    if (plain < chosen) {
+      doc = std::move(*plain_doc);
+      report = std::move(plain_report);
+      wo = po.write;
+      report.warnings.push_back("--meshopt: a clean without EXT_meshopt_compression stores less (" +
+                                std::to_string(plain) + " bytes against " + std::to_string(chosen) +
+                                "): written without it");
+    }
+  }
+  write(doc, out, wo);
   report.input = in.string();
   report.output = out.string();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -660,34 +660,31 @@ TEST(MeshoptMalformedControl, UnmodifiedRepackLoads) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
 }
 
-// `clean --meshopt` never writes a larger file than the same keys written without the
-// extension: on a small rig its JSON and stream headers outweigh what the streams save, and the
-// file is written plain (from the keys the filter decodes to: what was measured is stored), with
-// a warning; where the extension pays (CesiumMan, the capture clip) it is kept. Judged by the
-// file sizes of `clean` with and without --meshopt and by the validator.
-TEST(MeshoptClean, NeverLargerThanTheSameKeysWrittenPlain) {
+// `clean --meshopt` never writes a larger file than `clean` without it: on a small rig the
+// extension's JSON and stream headers outweigh what the streams save (written plain from the
+// same keys: what was measured is stored), and keys chosen for the filter can total more than a
+// plain clean's (RecursiveSkeletons); either way the smaller file is written, with a warning.
+// Where the extension pays (CesiumMan) it is kept. Judged by the file sizes and the validator.
+TEST(MeshoptClean, NeverLargerThanAPlainClean) {
   TempDir tmp;
-  struct Case {
-    const char* rig;
-    bool pays;
-  };
-  for (const Case& c : {Case{"SimpleSkin/SimpleSkin.gltf", false},
-                        Case{"AnimatedMorphCube/AnimatedMorphCube.glb", false},
-                        Case{"CesiumMan/CesiumMan.glb", true}}) {
+  for (const char* rig : {"SimpleSkin/SimpleSkin.gltf", "AnimatedMorphCube/AnimatedMorphCube.glb",
+                          "RecursiveSkeletons/RecursiveSkeletons.glb", "CesiumMan/CesiumMan.glb",
+                          "Fox/Fox.glb", "RiggedFigure/RiggedFigure.glb"}) {
     const fs::path plain = tmp / "plain.glb", packed = tmp / "packed.glb";
-    ASSERT_EQ(run_cli({"clean", testdata(c.rig).string(), "-o", plain.string(), "-q"}).exit_code,
-              0);
-    const RunResult r = run_cli({"clean", testdata(c.rig).string(), "-o", packed.string(),
-                                 "--meshopt", "--report", (tmp / "r.json").string()});
+    ASSERT_EQ(run_cli({"clean", testdata(rig).string(), "-o", plain.string(), "-q"}).exit_code, 0);
+    const RunResult r =
+        run_cli({"clean", testdata(rig).string(), "-o", packed.string(), "--meshopt"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_LE(fs::file_size(packed), fs::file_size(plain)) << c.rig;
+    EXPECT_LE(fs::file_size(packed), fs::file_size(plain)) << rig;
     const std::vector<std::uint8_t> bytes = read_bytes(packed);
     const bool has_ext = std::string(bytes.begin(), bytes.end()).find(kExt) != std::string::npos;
-    EXPECT_EQ(has_ext, c.pays) << c.rig;
-    EXPECT_EQ(r.err.find("smaller without EXT_meshopt_compression") != std::string::npos, !c.pays)
-        << c.rig << ": " << r.err;
-    if (c.pays) EXPECT_LT(fs::file_size(packed), fs::file_size(plain)) << c.rig;
-    EXPECT_EQ(validate(packed).errors, 0) << c.rig;
+    if (!has_ext) EXPECT_NE(r.err.find("--meshopt: "), std::string::npos) << rig << ": " << r.err;
+    if (std::string(rig) == "CesiumMan/CesiumMan.glb") {
+      EXPECT_TRUE(has_ext);
+      EXPECT_LT(fs::file_size(packed), fs::file_size(plain));
+    }
+    if (std::string(rig) == "SimpleSkin/SimpleSkin.gltf") EXPECT_FALSE(has_ext);
+    EXPECT_EQ(validate(packed).errors, 0) << rig;
   }
 }
 
