@@ -370,21 +370,23 @@ bool same_file(const fs::path& a, const fs::path& b) {
 // (a filtered track stored as the 16-bit keys a player decodes from it, so what was measured
 // is what is stored), is compared with the file written with it, and the smaller one kept. On
 // small files the extension's own JSON and the streams' headers can outweigh what they save.
-WriteOptions smaller_of_meshopt_or_plain(Document& doc, CleanReport& report, WriteOptions wo) {
-  if (!wo.meshopt) return wo;
+// `bytes` receives the size (as a GLB) of what the returned options write.
+WriteOptions smaller_of_meshopt_or_plain(Document& doc, CleanReport& report, WriteOptions wo,
+                                         std::size_t& bytes) {
   const std::size_t with = write_glb_to_memory(doc, wo).size();
-  std::vector<std::pair<RotationChannel*, RotationTrack>> filtered;  // and their written keys
+  struct Filtered {
+    RotationChannel* channel;
+    RotationTrack written;
+    int bits;
+  };
+  std::vector<Filtered> filtered;
   for (Animation& anim : doc.animations)
     for (RotationChannel& rc : anim.rotations)
       if (rc.meshopt_bits > 0 && !rc.remove) {
-        filtered.emplace_back(&rc, rc.track);
+        filtered.push_back({&rc, rc.track, rc.meshopt_bits});
         rc.track.values = meshopt_quat_roundtrip(rc.track.values, rc.meshopt_bits);
+        rc.meshopt_bits = 0;
       }
-  std::vector<int> bits;
-  for (auto& [rc, written] : filtered) {
-    bits.push_back(rc->meshopt_bits);
-    rc->meshopt_bits = 0;
-  }
   WriteOptions plain = wo;
   plain.meshopt = false;
   const std::size_t without = write_glb_to_memory(doc, plain).size();
@@ -394,12 +396,14 @@ WriteOptions smaller_of_meshopt_or_plain(Document& doc, CleanReport& report, Wri
     report.warnings.push_back("--meshopt: the file is smaller without EXT_meshopt_compression (" +
                               std::to_string(without) + " bytes against " + std::to_string(with) +
                               "): written without it, from the same keys");
+    bytes = without;
     return plain;
   }
-  for (std::size_t k = 0; k < filtered.size(); ++k) {  // the extension pays: as it was
-    filtered[k].first->track = std::move(filtered[k].second);
-    filtered[k].first->meshopt_bits = bits[k];
+  for (Filtered& f : filtered) {  // the extension pays: as it was
+    f.channel->track = std::move(f.written);
+    f.channel->meshopt_bits = f.bits;
   }
+  bytes = with;
   return wo;
 }
 
@@ -421,12 +425,13 @@ CleanReport clean_file(const fs::path& in, const fs::path& out, const CleanOptio
   std::optional<Document> plain_doc;
   if (options.write.meshopt) plain_doc = doc;
   CleanReport report = clean_document(doc, options);
-  WriteOptions wo = smaller_of_meshopt_or_plain(doc, report, options.write);
+  WriteOptions wo = options.write;
   if (plain_doc) {
+    std::size_t chosen = 0;
+    wo = smaller_of_meshopt_or_plain(doc, report, wo, chosen);
     CleanOptions po = options;
     po.write.meshopt = false;
     CleanReport plain_report = clean_document(*plain_doc, po);
-    const std::size_t chosen = write_glb_to_memory(doc, wo).size();
     const std::size_t plain = write_glb_to_memory(*plain_doc, po.write).size();
     if (plain < chosen) {
       doc = std::move(*plain_doc);

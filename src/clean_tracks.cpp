@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <map>
 #include <optional>
 #include <set>
@@ -439,32 +438,17 @@ void Compressor::run_shared(const std::vector<std::size_t>& idx,
 
 namespace {
 
-// Two independent 64-bit multiply-xorshift lanes over every played track's interpolation, key
-// count, times and values (their bit patterns).
-void fingerprint(const std::vector<Candidate>& cands, std::uint64_t out[2]) {
-  std::uint64_t a = 0x9E3779B97F4A7C15ull, b = 0xC2B2AE3D27D4EB4Full;
-  auto mix = [&](std::uint64_t w) {
-    a = (a ^ w) * 0xFF51AFD7ED558CCDull;
-    a ^= a >> 33;
-    b = (b + w) * 0xC4CEB9FE1A85EC53ull;
-    b ^= b >> 29;
-  };
-  auto words = [&](const void* data, std::size_t bytes) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t k = 0; k < bytes; k += 8) {
-      std::uint64_t w = 0;
-      std::memcpy(&w, p + k, std::min<std::size_t>(8, bytes - k));
-      mix(w);
-    }
-  };
+// Every played track's interpolation, key count, times and values (their bit patterns).
+Fingerprint fingerprint(const std::vector<Candidate>& cands) {
+  Fingerprint f;
   for (const Candidate& c : cands) {
     const RotationTrack& t = c.played();
-    mix(static_cast<std::uint64_t>(t.interpolation) << 56 ^ t.times.size() << 28 ^ t.values.size());
-    words(t.times.data(), t.times.size() * sizeof(float));
-    words(t.values.data(), t.values.size() * sizeof(glm::quat));
+    f.add(static_cast<std::uint64_t>(t.interpolation) << 56 ^ t.times.size() << 28 ^
+          t.values.size());
+    f.add(t.times.data(), t.times.size() * sizeof(float));
+    f.add(t.values.data(), t.values.size() * sizeof(glm::quat));
   }
-  out[0] = a;
-  out[1] = b;
+  return f;
 }
 
 }  // namespace
@@ -473,15 +457,15 @@ void fingerprint(const std::vector<Candidate>& cands, std::uint64_t out[2]) {
 // local angles: its errors are the report's.
 std::vector<NodeError> Compressor::measure(const std::vector<Candidate>& cands,
                                            double grid_hz) const {
-  std::uint64_t key[2] = {0, 0};
+  Fingerprint key;
   const bool reuse = measured && grid_hz <= 0.0;
   if (reuse) {
-    fingerprint(cands, key);
+    key = fingerprint(cands);
     for (const Measured& m : *measured)
-      if (m.fingerprint[0] == key[0] && m.fingerprint[1] == key[1]) return m.errors;
+      if (m.fingerprint == key) return m.errors;
   }
   std::vector<NodeError> errors = measure_fresh(cands, grid_hz);
-  if (reuse) measured->push_back({{key[0], key[1]}, errors});
+  if (reuse) measured->push_back({key, errors});
   return errors;
 }
 

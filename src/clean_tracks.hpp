@@ -3,12 +3,12 @@
 // filter, the source's own storage, --drop-rest), and a Compressor that does it for every track
 // of an animation (in parallel) and measures the full pose of the result.
 #pragma once
-#include <cstdint>
 #include <optional>
 #include <span>
 #include <vector>
 
 #include "clean_compress.hpp"
+#include "fingerprint.hpp"
 #include "rotclean/budget.hpp"
 #include "rotclean/compress_memo.hpp"
 #include "rotclean/metric.hpp"
@@ -46,7 +46,7 @@ struct Compressor {
   // refinement often evaluates the same tracks again (a bisection step that changes no track),
   // and the same tracks measure the same. Null: no reuse.
   struct Measured {
-    std::uint64_t fingerprint[2];
+    Fingerprint fingerprint;
     std::vector<NodeError> errors;
   };
   std::vector<Measured>* measured = nullptr;

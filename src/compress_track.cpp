@@ -88,24 +88,25 @@ ReduceResult reduced(const Track& t, double tol, bool measure, std::size_t max_k
   return r;
 }
 
-// The memo's search over every key (keep_every_key's values), whatever the tolerance: the
-// codes do not depend on it, and the per-key test is s.max_angle_rad <= budget. A key with no
-// code at all makes every tolerance fail.
-void fill_every_key_search(const Track& t, Encoding enc, CompressMemo::Search& s) {
-  const ReduceResult every = keep_every_key(t.times, t.values);
+// The memo's search over one key set, within `tolerance` (infinity: whatever the tolerance):
+// its codes, per-key freedom, largest key angle and what playing the decoded keys against the
+// source measures. A search that fails records below which tolerance every search fails (a key
+// with no code at all: every tolerance).
+void search_once(const Track& t, std::span<const float> times, std::span<const glm::quat> values,
+                 Encoding enc, double tolerance, CompressMemo::Search& s) {
   QuantizeOptions qo;
-  qo.tolerance_rad = std::numeric_limits<double>::infinity();
+  qo.tolerance_rad = tolerance;
   double failed = 0.0;
   s.free.clear();
   std::optional<QuantizedTrack> q =
-      detail::quantize_search(every.values, enc, qo, failed, nullptr, &s.free);
+      detail::quantize_search(values, enc, qo, failed, nullptr, &s.free);
   if (!q) {
     s.free.clear();
-    s.fails_below = std::numeric_limits<double>::infinity();
+    s.fails_below = std::max(s.fails_below, failed);
     return;
   }
-  s.played_error = max_angle_error(t.times, t.values, every.times, q->decoded,
-                                   t.options.reduce.player, t.options.reduce.subdivisions);
+  s.played_error = max_angle_error(t.times, t.values, times, q->decoded, t.options.reduce.player,
+                                   t.options.reduce.subdivisions);
   s.length_error = max_length_distortion(q->decoded);
   s.max_angle_rad = q->max_angle_rad;
   s.codes = std::move(q->codes);
@@ -125,8 +126,11 @@ bool quantize_fresh(const Track& t, const ReduceResult& r, Encoding enc, double 
   if (t.memo && t.options.reduce_keys && r.inserted == 0 &&
       r.source_index.size() == r.values.size()) {
     CompressMemo::Search& s = t.memo->search(enc, false);
-    if (!s.done && enc == Encoding::Int16 && 2 * r.values.size() >= t.values.size())
-      fill_every_key_search(t, enc, s);  // once: later reductions reuse its codes
+    if (!s.done && enc == Encoding::Int16 && 2 * r.values.size() >= t.values.size()) {
+      // Once, whatever the tolerance: later reductions of the track reuse its codes.
+      const ReduceResult every = keep_every_key(t.times, t.values);
+      search_once(t, every.times, every.values, enc, std::numeric_limits<double>::infinity(), s);
+    }
     if (s.done) known = detail::KnownCodes{t.values, s.codes, s.free, r.source_index};
   }
   double failed = 0.0;
@@ -147,25 +151,8 @@ bool quantize_memoized(const Track& t, const ReduceResult& r, Encoding enc, doub
                        CompressedTrack& c) {
   CompressMemo::Search& s = t.memo->search(enc, !t.options.reduce_keys);
   if (budget < s.fails_below) return false;
-  if (!s.done) {
-    QuantizeOptions qo;
-    qo.tolerance_rad = budget;
-    double failed = 0.0;
-    s.free.clear();
-    std::optional<QuantizedTrack> q =
-        detail::quantize_search(r.values, enc, qo, failed, nullptr, &s.free);
-    if (!q) {
-      s.free.clear();
-      s.fails_below = std::max(s.fails_below, failed);
-      return false;
-    }
-    s.played_error = max_angle_error(t.times, t.values, r.times, q->decoded,
-                                     t.options.reduce.player, t.options.reduce.subdivisions);
-    s.length_error = max_length_distortion(q->decoded);
-    s.max_angle_rad = q->max_angle_rad;
-    s.codes = std::move(q->codes);
-    s.done = true;
-  }
+  if (!s.done) search_once(t, r.times, r.values, enc, budget, s);
+  if (!s.done) return false;
   if (!(s.max_angle_rad <= budget)) return false;  // the search's per-key test
   c.max_angle_rad = s.played_error;
   if (!(s.played_error + s.length_error <= budget)) return false;

@@ -23,6 +23,7 @@
 #include <set>
 
 #include "accessor.hpp"
+#include "fingerprint.hpp"
 #include "glb.hpp"
 #include "gltf_accessor.hpp"
 #include "gltf_image.hpp"
@@ -36,6 +37,7 @@
 
 namespace rotclean {
 namespace fs = std::filesystem;
+using detail::Fingerprint;
 using detail::is_data_uri;
 using detail::uri_decode;
 using nlohmann::json;
@@ -264,19 +266,6 @@ struct Builder {
   // A new tightly packed accessor, shared with any earlier one of identical content. Compressed
   // accessors of one stride and filter share one bufferView (one stream, as gltfpack does): each
   // stream costs a header and a 32-byte tail, which on short tracks is a large part of the data.
-  static std::string fingerprint(std::span<const std::uint8_t> bytes) {
-    std::uint64_t h[2] = {0x9E3779B97F4A7C15ull, 0xC2B2AE3D27D4EB4Full};
-    for (std::size_t k = 0; k < bytes.size(); k += 8) {
-      std::uint64_t w = 0;
-      std::memcpy(&w, bytes.data() + k, std::min<std::size_t>(8, bytes.size() - k));
-      h[0] = (h[0] ^ w) * 0xFF51AFD7ED558CCDull;
-      h[0] ^= h[0] >> 33;
-      h[1] = (h[1] + w) * 0xC4CEB9FE1A85EC53ull;
-      h[1] ^= h[1] >> 29;
-    }
-    return std::string(reinterpret_cast<const char*>(h), sizeof h) + std::to_string(bytes.size());
-  }
-
   bool same_bytes(const StoredAccessor& s, std::span<const std::uint8_t> bytes) const {
     if (s.view < 0) return bytes.empty();
     const std::vector<std::uint8_t>& v = new_views[std::size_t(s.view) - kept_views].bytes;
@@ -287,7 +276,9 @@ struct Builder {
   int add_accessor(json a, std::vector<std::uint8_t> bytes, Storage storage = {}) {
     std::string key = a.dump();
     key += '/' + std::to_string(storage.meshopt_stride) + detail::to_string(storage.filter) + '/';
-    key += fingerprint(bytes);
+    Fingerprint f;
+    f.add(bytes.data(), bytes.size());
+    key += f.bytes() + std::to_string(bytes.size());
     std::vector<StoredAccessor>& same_key = accessor_by_content[key];
     for (const StoredAccessor& s : same_key)
       if (same_bytes(s, bytes)) return s.index;
@@ -810,15 +801,23 @@ struct Transaction {
     add(final, one);
   }
 
-  // The file `final` made of `pieces`, one after the other.
-  void add(const fs::path& final, std::span<const std::span<const std::uint8_t>> pieces) {
+  // A new, empty hidden file beside `final` (".NAME<tag>XXXXXX"), open; its path in `made`.
+  int create_beside(const fs::path& final, const char* tag, fs::path& made) {
     const fs::path dir = final.parent_path().empty() ? fs::path(".") : final.parent_path();
-    std::string tmpl = (dir / ("." + final.filename().string() + ".rotclean-XXXXXX")).string();
+    std::string tmpl = (dir / ("." + final.filename().string() + tag + "XXXXXX")).string();
     std::vector<char> name(tmpl.begin(), tmpl.end());
     name.push_back('\0');
     const int fd = ::mkstemp(name.data());
     if (fd < 0) fail(final, "cannot create a file in " + dir.string(), errno);
-    entries.push_back({fs::path(name.data()), final});
+    made = name.data();
+    return fd;
+  }
+
+  // The file `final` made of `pieces`, one after the other.
+  void add(const fs::path& final, std::span<const std::span<const std::uint8_t>> pieces) {
+    fs::path temp;
+    const int fd = create_beside(final, ".rotclean-", temp);
+    entries.push_back({temp, final});
     ::fchmod(fd, 0644);
     for (std::span<const std::uint8_t> bytes : pieces) {
       const std::uint8_t* p = bytes.data();
@@ -853,14 +852,7 @@ struct Transaction {
     std::error_code ec;
     if (entries.size() > 1 && fs::exists(entries.back().final, ec)) {
       const fs::path& main = entries.back().final;
-      const fs::path dir = main.parent_path().empty() ? fs::path(".") : main.parent_path();
-      std::string tmpl = (dir / ("." + main.filename().string() + ".rotclean-old-XXXXXX")).string();
-      std::vector<char> name(tmpl.begin(), tmpl.end());
-      name.push_back('\0');
-      const int fd = ::mkstemp(name.data());
-      if (fd < 0) fail(main, "cannot create a file in " + dir.string(), errno);
-      ::close(fd);
-      aside = name.data();
+      ::close(create_beside(main, ".rotclean-old-", aside));
       if (::rename(main.c_str(), aside.c_str()) != 0) {
         const int err = errno;
         fs::remove(aside, ec);
