@@ -4,13 +4,17 @@
 //   2. refine_budget loosens all tolerances by one factor while the full pose holds, and loosen
 //      goes on node by node where a subtree has slack (a pass);
 //   3. a second pass weighs down the nodes whose error buys no bytes, and the smaller pass is
-//      kept; greedy promotions then double single tracks' tolerances where that saves bytes;
+//      kept; greedy promotions then double single tracks' tolerances where that saves bytes,
+//      and float tracks just under the integer step are rescued (given the tolerance their
+//      integer keys need, the chains that go over tightened to pay for it);
 //   4. the final full pose (dense grid plus a 1 kHz grid) is checked: nodes over their bound
 //      tighten their chains and everything is compressed again.
 #include "clean_compress.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <set>
 
 #include "clean_tracks.hpp"
@@ -30,6 +34,12 @@ constexpr int kLoosenRounds = 2;
 constexpr std::size_t kPromotions = 4;
 constexpr double kMinTakerGain = 2.5;  // weighted over equal split tolerance, for some taker
 constexpr double kHuge = 1e30;
+constexpr int kRescueSteps = 10;  // rescue tolerances up to 2^5 = 32 times a float track's own
+constexpr std::size_t kRescueSingles = 3;
+constexpr double kRescueSlack = 2.0;
+constexpr double kRescueGain = 0.98;  // a tighter f must cut the worst ratio by 2 % to go on
+constexpr int kRescueRounds = 4;
+constexpr double kRescueSafety = 0.93;  // tighten to 93 % of a bound, under kTarget
 // The metric the budget mark was measured with: 2 plays decoded keys as three.js does (length
 // errors count). Files marked under an older metric are compressed again, not kept.
 constexpr int kMetricVersion = 2;
@@ -39,6 +49,13 @@ std::vector<double> object_mm(const std::vector<NodeError>& errors) {
   mm.reserve(errors.size());
   for (const NodeError& e : errors) mm.push_back(e.max_object_mm);
   return mm;
+}
+
+double worst_ratio(const std::vector<double>& measured, const std::vector<double>& bound) {
+  double r = 0.0;
+  for (std::size_t v = 0; v < measured.size() && v < bound.size(); ++v)
+    r = std::max(r, measured[v] / bound[v]);
+  return r;
 }
 
 bool within(const std::vector<double>& measured, const std::vector<double>& bound, double f) {
@@ -229,6 +246,113 @@ int promote(const Compressor& comp, const std::vector<double>& bound, Pass& pass
   return evaluations;
 }
 
+// Float tracks whose stored bytes would halve at a looser tolerance (the integer encodings need
+// a track-specific tolerance: the code search's worst key, length error included). Per such
+// track, the first tolerance on a grid of steps of sqrt(2) (up to kRescueSpan times its own)
+// that stores it in integers with fewer bytes, and that candidate.
+struct Rescue {
+  std::size_t track = 0;
+  Candidate looser;
+  std::size_t saving = 0;
+};
+
+// The largest tolerance node `a` could take if it alone erred, the split's guaranteed bound
+// allowing kRescueSlack times every vertex bound (the bound is a sum over the chain, exact for a
+// straight chain; a rescue beyond it cannot hold however the others are tightened).
+double alone_limit_rad(const Skeleton& skeleton, const std::vector<double>& bound, double shell_mm,
+                       std::size_t a) {
+  std::vector<double> angle(skeleton.parent.size(), 0.0);
+  angle[a] = std::numbers::pi / 3.0;  // a chord of 1
+  const std::vector<double> unit = object_error_bound_mm(skeleton, angle, shell_mm);
+  double chord = 2.0;
+  for (std::size_t v = 0; v < unit.size() && v < bound.size(); ++v)
+    if (unit[v] > 0.0) chord = std::min(chord, kRescueSlack * bound[v] / unit[v]);
+  return 2.0 * std::asin(0.5 * chord);
+}
+
+std::vector<Rescue> find_rescues(const Compressor& comp, const Pass& pass,
+                                 const std::vector<double>& bound) {
+  const std::size_t tracks = comp.cleaned.size();
+  std::vector<Rescue> found(tracks);
+  auto bytes = [](const Candidate& c) { return encoded_bytes(c.write.times.size(), c.encoding); };
+  detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
+    const Candidate& c = pass.cands[i];
+    if (c.encoding != Encoding::Float || c.tolerance_rad <= 0.0 || c.dropped || c.constant) return;
+    const auto node = static_cast<std::size_t>(comp.anim.rotations[i].node);
+    const double limit = alone_limit_rad(comp.skeleton, bound, comp.options.shell_mm, node);
+    for (int k = 1; k <= kRescueSteps; ++k) {
+      const double tol = c.tolerance_rad * std::pow(2.0, 0.5 * k);
+      if (tol > std::sqrt(2.0) * limit) return;  // the step before it failed
+      Candidate l = comp.compress_one(i, tol);
+      if (l.encoding == Encoding::Float || bytes(l) >= bytes(c)) continue;
+      const std::size_t saving = bytes(c) - bytes(l);
+      found[i] = Rescue{i, std::move(l), saving};
+      return;
+    }
+  });
+  std::vector<Rescue> out;
+  for (Rescue& r : found)
+    if (r.saving > 0) out.push_back(std::move(r));
+  std::stable_sort(out.begin(), out.end(),
+                   [](const Rescue& a, const Rescue& b) { return a.saving > b.saving; });
+  return out;
+}
+
+// The pass's tolerances with the nodes of `set` at least at their rescue tolerance.
+std::vector<NodeTolerance> with_rescues(const Compressor& comp, std::vector<NodeTolerance> tols,
+                                        const std::vector<const Rescue*>& set) {
+  for (const Rescue* r : set) {
+    const auto node = static_cast<std::size_t>(comp.anim.rotations[r->track].node);
+    tols[node].angle_rad = std::max(tols[node].angle_rad, r->looser.tolerance_rad);
+  }
+  return tols;
+}
+
+// Joint reallocation at the integer step: a float track just under it cannot be promoted alone
+// when the full pose has no slack, so it is given its rescue tolerance and the chains of the
+// nodes that go over their bound are tightened (the rescued nodes excepted) until the full pose
+// holds within kTarget, the trial stops storing fewer bytes, or tightening stops paying (the
+// worst ratio falls by less than 2 %). First every rescuable track at once, then one by one; a
+// kept trial is loosened again.
+int rescue_floats(const Skeleton& skeleton, const BudgetOptions& bo,
+                  const std::vector<double>& bound, const Compressor& comp, Pass& pass) {
+  const std::vector<Rescue> rescues = find_rescues(comp, pass, bound);
+  if (rescues.empty()) return 0;
+  std::vector<std::vector<const Rescue*>> sets(1);
+  for (const Rescue& r : rescues) sets[0].push_back(&r);
+  if (rescues.size() > 1)
+    for (std::size_t k = 0; k < rescues.size() && k < kRescueSingles; ++k)
+      sets.push_back({&rescues[k]});
+  int evaluations = 0;
+  std::set<std::size_t> done;
+  for (const auto& set : sets) {
+    if (std::any_of(set.begin(), set.end(), [&](const Rescue* r) { return done.count(r->track); }))
+      continue;
+    const std::size_t before = stored_bytes(pass.cands);
+    std::vector<NodeTolerance> tols = with_rescues(comp, pass.tols, set);
+    double last = kHuge;
+    for (int round = 0; round < kRescueRounds; ++round) {
+      std::vector<Candidate> trial = comp.run(tols);
+      if (stored_bytes(trial) >= before) break;
+      ++evaluations;
+      std::vector<double> mm = object_mm(comp.measure(trial, 0.0));
+      const double ratio = worst_ratio(mm, bound);
+      if (ratio <= kTarget) {
+        pass.tols = std::move(tols);
+        pass.cands = std::move(trial);
+        for (const Rescue* r : set) done.insert(r->track);
+        loosen(skeleton, bo, bound, comp, std::move(mm), pass.tols, pass.cands, evaluations);
+        break;
+      }
+      if (ratio > kRescueGain * last) break;
+      last = ratio;
+      tighten(skeleton, mm, bo, tols, kRescueSafety);
+      tols = with_rescues(comp, std::move(tols), set);
+    }
+  }
+  return evaluations;
+}
+
 }  // namespace
 
 double final_grid_hz(const Animation&) { return kFinalGridHz; }
@@ -317,6 +441,8 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
   }
 
   if (reallocate) evaluations += promote(comp, bound, pass);
+  if (reallocate && options.quantize == QuantizeMode::Auto)
+    evaluations += rescue_floats(skeleton, bo, bound, comp, pass);
 
   // The final check: the full pose on the dense grid and at 1 kHz.
   AnimationOutcome outcome;

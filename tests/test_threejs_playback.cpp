@@ -116,6 +116,31 @@ TEST_P(ThreePlayback, DefaultCompressionHoldsTheBudgetInThreeJs) {
   EXPECT_NEAR(claimed, seen, std::max(0.003, 0.05 * seen)) << three.dump();
 }
 
+// Issue 11 section 2: at 0.0546 mm (what three.js sees of CesiumMan after `gltfpack -af 0`, which
+// stores every key in 16 bits) the equal split gives the torso and hip joints tolerances under
+// the 16-bit step, and they stayed float (4 tracks, 9,012 B against gltfpack's 7,488 B). The
+// float rescue gives such a track the tolerance its 16-bit keys need, paid by the chains that go
+// over: the judge must still see the budget held.
+TEST(ThreePlaybackBudget, TightBudgetRescuesFloatTracksAndHoldsInThreeJs) {
+  TempDir tmp;
+  const fs::path in = testdata("CesiumMan/CesiumMan.glb");
+  const fs::path out = tmp / "out.glb";
+  const fs::path report = tmp / "report.json";
+  RunResult r = run_cli({"clean", in.string(), "-o", out.string(), "--max-error-mm", "0.0546",
+                         "--report", report.string(), "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto rep = read_json(report);
+  ASSERT_FALSE(rep.is_discarded());
+  int floats = 0;
+  for (const auto& ch : rep["animations"][0]["channels"])
+    floats += ch["encoding_out"].get<std::string>() == "float";
+  EXPECT_LE(floats, 2) << "float tracks left under the 16-bit step";
+  EXPECT_LT(rep["animations"][0]["rotation_bytes_out"].get<double>(), 8500.0);
+  const double seen = three_compare(in, out)["max_object_mm"].get<double>();
+  EXPECT_LE(seen, 0.0546 * 1.05);
+  EXPECT_NEAR(rep["totals"]["max_object_mm"].get<double>(), seen, std::max(0.003, 0.05 * seen));
+}
+
 INSTANTIATE_TEST_SUITE_P(Rigs, ThreePlayback, ::testing::ValuesIn(kRigs), [](const auto& info) {
   std::string n = fs::path(info.param.file).stem().string();
   return n;
