@@ -117,7 +117,7 @@ void search_once(const Track& t, std::span<const float> times, std::span<const g
 // is exact), accepted when the decoded keys played against the source, plus what a player that
 // does not renormalize adds (playback.hpp), fit. Sets c.values, c.codes and c.max_angle_rad.
 bool quantize_fresh(const Track& t, const ReduceResult& r, Encoding enc, double budget,
-                    CompressedTrack& c) {
+                    CompressedTrack& c, double& distortion) {
   QuantizeOptions qo;
   qo.tolerance_rad = budget;
   // Reduced keys are source keys when no midpoint was inserted (r.inserted is the same at every
@@ -139,7 +139,8 @@ bool quantize_fresh(const Track& t, const ReduceResult& r, Encoding enc, double 
   if (!q) return false;
   c.max_angle_rad = max_angle_error(t.times, t.values, r.times, q->decoded, t.options.reduce.player,
                                     t.options.reduce.subdivisions);
-  if (!(c.max_angle_rad + max_length_distortion(q->decoded) <= budget)) return false;
+  distortion = max_length_distortion(q->decoded);
+  if (!(c.max_angle_rad + distortion <= budget)) return false;
   c.values = std::move(q->decoded);
   c.codes = std::move(q->codes);
   return true;
@@ -172,6 +173,40 @@ bool quantize_memoized(const Track& t, const ReduceResult& r, Encoding enc, doub
   return true;
 }
 
+// The code search over r's keys, accepted within `budget`. Reduction left room for the
+// encoding's worst angle only, not for the length distortion a player that does not renormalize
+// sees (a large rotation stored in shorts: up to ~0.007 degrees), so a refused reduced set is
+// reduced again leaving room for the distortion it showed, and then every key is tried: each is
+// a valid candidate (accepted by the same test), and a track that fits in integers at every key
+// no longer falls to Float.
+// On success r holds the key set that was quantized.
+bool quantize_within(const Track& t, Encoding enc, double budget, std::size_t max_keys,
+                     bool kept_all, ReduceResult& r, CompressedTrack& c) {
+  auto once = [&](double& distortion) {
+    distortion = -1.0;  // unknown: the search itself failed
+    return t.memo && (kept_all || !t.options.reduce_keys)
+               ? quantize_memoized(t, r, enc, budget, c)
+               : quantize_fresh(t, r, enc, budget, c, distortion);
+  };
+  double distortion = -1.0;
+  if (once(distortion)) return true;
+  if (kept_all || !t.options.reduce_keys) return false;
+  const double room = budget - quantization_error_bound(enc) - distortion;
+  if (distortion > 0.0 && room > 0.0) {
+    r = reduced(t, room, false, max_keys, kept_all);
+    if (r.gave_up) return false;
+    if (once(distortion)) return true;
+    if (kept_all) return false;
+  }
+  // The every-key set is keep_every_key()'s unless reduction inserts half-turn midpoints (the
+  // same number at every tolerance).
+  const std::size_t n = std::min(t.times.size(), t.values.size());
+  if (r.inserted > 0 || (max_keys > 0 && n > max_keys)) return false;
+  r = keep_every_key(t.times, t.values);
+  kept_all = true;
+  return once(distortion);
+}
+
 }  // namespace
 
 CompressedTrack compress_track(std::span<const float> times, std::span<const glm::quat> values,
@@ -191,23 +226,21 @@ CompressedTrack compress_track(std::span<const float> times, std::span<const glm
     const std::size_t per_key = encoded_bytes(1, enc);
     const std::size_t max_keys = best ? std::max<std::size_t>(1, (best->bytes - 1) / per_key) : 0;
     bool kept_all = false;
-    const ReduceResult r = options.reduce_keys
-                               ? reduced(t, std::max(0.0, budget - quantization_error_bound(enc)),
-                                         is_float, max_keys, kept_all)
-                               : every_key(t);
+    ReduceResult r = options.reduce_keys
+                         ? reduced(t, std::max(0.0, budget - quantization_error_bound(enc)),
+                                   is_float, max_keys, kept_all)
+                         : every_key(t);
     if (r.gave_up) continue;
     CompressedTrack c;
-    c.constant = r.constant;
-    c.inserted = r.inserted;
     if (is_float) {
       c.values = r.values;
       // reduce measured exactly this (same grid, same keys); kept-every-key tracks were not.
       c.max_angle_rad = options.reduce_keys ? r.max_angle_rad : plain_float_error(t, r);
-    } else if (!(memo && (kept_all || !options.reduce_keys)
-                     ? quantize_memoized(t, r, enc, budget, c)
-                     : quantize_fresh(t, r, enc, budget, c))) {
+    } else if (!quantize_within(t, enc, budget, max_keys, kept_all, r, c)) {
       continue;
     }
+    c.constant = r.constant;
+    c.inserted = r.inserted;
     c.encoding = enc;
     c.times = r.times;
     c.bytes = encoded_bytes(c.times.size(), enc);

@@ -32,6 +32,15 @@ test::SmoothTrack noisy_track(unsigned seed, double noise_rad) {
   return t;
 }
 
+// A fixed 150-degree turn times a small smooth motion (a root: an up-axis change or a facing).
+test::SmoothTrack root_like_track(unsigned seed) {
+  test::SmoothTrack t = test::smooth_track(seed, 2.0, 120.0, 20.0);
+  const glm::quat base =
+      glm::angleAxis(float(150.0 * kPi / 180), glm::normalize(glm::vec3(1, 2, 3)));
+  for (glm::quat& q : t.values) q = glm::normalize(base * q);
+  return t;
+}
+
 void expect_same(const CompressedTrack& a, const CompressedTrack& b, const std::string& what) {
   EXPECT_EQ(a.encoding, b.encoding) << what;
   EXPECT_EQ(a.times, b.times) << what;
@@ -62,6 +71,9 @@ TEST(CompressMemo, SameResultsAsWithoutAtEveryToleranceOfARefinement) {
       {"constant", constant, 1e-4},
       {"smooth-bytes", test::smooth_track(4, 2.0, 30.0), 0.004},  // crosses the 8-bit keys' angles
       {"noisy-bytes", noisy_track(7, 0.002), 0.003},
+      // A large fixed turn: shorts' length distortion refuses reduced sets where every key fits
+      // (compress_track's second reduction and every-key fallback).
+      {"root-like", root_like_track(3), 0.007 * kPi / 180},
   };
   for (const Case& c : cases)
     for (QuantizeMode mode :

@@ -294,6 +294,33 @@ TEST(Quantize, CompressTrackHoldsTheBudgetWithTheSmallestOutput) {
   EXPECT_GT(bytes_won, 0);  // at 3 degrees bytes pay for the keys they cost
 }
 
+// Reduction leaves room in the budget for the encoding's worst key angle, not for the length
+// distortion a player that does not renormalize sees; on large rotations in shorts that is up to
+// ~0.007 degrees, so a reduced set can fail where every key fits (BrainStem's root: 1,309 keys
+// stayed float, 26 kB where shorts take 10 kB). Whatever the budget, the reduced result must
+// never be larger than the same track stored at every key.
+TEST(Quantize, CompressTrackIsNeverLargerThanEveryKeyEncoded) {
+  int integer_every_key = 0;
+  for (unsigned seed = 1; seed <= 6; ++seed) {
+    // A root-like track: a fixed large turn (an up-axis change, a facing) times a small motion.
+    test::SmoothTrack track = test::smooth_track(seed, 2.0, 120.0, 20.0);
+    const glm::quat base = glm::angleAxis(float(150.0 * kDeg), glm::normalize(glm::vec3(1, 2, 3)));
+    for (glm::quat& q : track.values) q = glm::normalize(base * q);
+    for (double budget_deg = 0.004; budget_deg <= 0.016; budget_deg *= 1.15) {
+      CompressOptions co;
+      co.reduce.tolerance_rad = budget_deg * kDeg;
+      const CompressedTrack reduced = compress_track(track.times, track.values, co);
+      co.reduce_keys = false;
+      const CompressedTrack every = compress_track(track.times, track.values, co);
+      integer_every_key += every.encoding != Encoding::Float;
+      EXPECT_LE(reduced.bytes, every.bytes)
+          << "seed " << seed << " budget " << budget_deg << " deg: reduced " << reduced.times.size()
+          << " keys as " << int(reduced.encoding) << ", every key as " << int(every.encoding);
+    }
+  }
+  EXPECT_GT(integer_every_key, 0);  // the case the test is about occurs
+}
+
 TEST(Quantize, CompressTrackWithoutReductionKeepsEveryKey) {
   const test::SmoothTrack track = test::smooth_track(4, 2.0, 30.0);
   CompressOptions co;
