@@ -235,7 +235,7 @@ int promote(const Compressor& comp, const std::vector<double>& bound, Pass& pass
   for (std::size_t i : order) {
     std::vector<Candidate> trial = pass.cands;
     trial[i] = looser[i];
-    comp.one_key_constants(trial);  // as run() leaves every set of tracks
+    comp.finish(trial, !comp.options.shared_times);
     if (stored_bytes(trial) >= stored_bytes(pass.cands)) continue;
     ++evaluations;
     if (!within(object_mm(comp.measure(trial, 0.0)), bound, kTarget)) continue;
@@ -337,11 +337,16 @@ int rescue_floats(const Skeleton& skeleton, const BudgetOptions& bo,
       ++evaluations;
       std::vector<double> mm = object_mm(comp.measure(trial, 0.0));
       const double ratio = worst_ratio(mm, bound);
-      if (ratio <= kTarget) {
+      // Within kTarget it is kept and loosened; between kTarget and the bound, the final check's
+      // own grid decides, and it is kept as it is.
+      const bool holds = ratio <= kTarget;
+      if (holds || (ratio <= 1.0 && ++evaluations &&
+                    within(object_mm(comp.measure(trial, kFinalGridHz)), bound, 1.0))) {
         pass.tols = std::move(tols);
         pass.cands = std::move(trial);
         for (const Rescue* r : set) done.insert(r->track);
-        loosen(skeleton, bo, bound, comp, std::move(mm), pass.tols, pass.cands, evaluations);
+        if (holds)
+          loosen(skeleton, bo, bound, comp, std::move(mm), pass.tols, pass.cands, evaluations);
         break;
       }
       if (ratio > kRescueGain * last) break;

@@ -287,12 +287,17 @@ std::vector<Candidate> Compressor::run(std::span<const NodeTolerance> tols) cons
   });
   if (!shared.empty()) {
     run_shared(shared, tols, out);
-  } else if (options.reduce) {
-    share_source_times(out);
+    finish(out, false);
+  } else {
+    finish(out, true);
   }
+  return out;
+}
+
+void Compressor::finish(std::vector<Candidate>& out, bool share) const {
+  if (share && options.reduce) share_source_times(out);
   one_key_constants(out);
   if (options.drop_rest) keep_duration_and_channels(anim, out, cleaned);
-  return out;
 }
 
 // A track whose keys are all the same value (a constant one keeps a second key for the

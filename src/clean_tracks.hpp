@@ -59,6 +59,13 @@ struct Compressor {
 
   std::vector<Candidate> run(std::span<const NodeTolerance> tols) const;
 
+  // What every set of tracks goes through once its tracks are compressed (run() does it; so
+  // must any caller that replaces a track of run()'s result): tracks that keep nearly every key
+  // share the source's time input where that is smaller (`share`: not after run_shared, whose
+  // tracks share one input already), constant tracks keep one key, --drop-rest keeps the
+  // duration and a channel.
+  void finish(std::vector<Candidate>& out, bool share) const;
+
   // Reduced keys carry their own time input (4 bytes a key), while tracks that keep their
   // source keys share one input (the writer stores identical inputs once). Per group of tracks
   // with the same source times, keep a track's every key (quantized the same way) where that

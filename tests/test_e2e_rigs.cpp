@@ -145,7 +145,9 @@ TEST_P(Rig, Rate30IsValid) {
       ASSERT_FALSE(rc.track.times.empty());
       // A constant track may be one key (another channel keeps the duration, checked above);
       // a moving one spans the animation.
-      if (rc.track.times.size() > 1) EXPECT_EQ(rc.track.times.back(), source_.animations[a].end);
+      if (rc.track.times.size() > 1) {
+        EXPECT_EQ(rc.track.times.back(), source_.animations[a].end);
+      }
     }
   }
 }

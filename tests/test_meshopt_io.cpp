@@ -678,12 +678,16 @@ TEST(MeshoptClean, NeverLargerThanAPlainClean) {
     EXPECT_LE(fs::file_size(packed), fs::file_size(plain)) << rig;
     const std::vector<std::uint8_t> bytes = read_bytes(packed);
     const bool has_ext = std::string(bytes.begin(), bytes.end()).find(kExt) != std::string::npos;
-    if (!has_ext) EXPECT_NE(r.err.find("--meshopt: "), std::string::npos) << rig << ": " << r.err;
+    if (!has_ext) {
+      EXPECT_NE(r.err.find("--meshopt: "), std::string::npos) << rig << ": " << r.err;
+    }
     if (std::string(rig) == "CesiumMan/CesiumMan.glb") {
       EXPECT_TRUE(has_ext);
       EXPECT_LT(fs::file_size(packed), fs::file_size(plain));
     }
-    if (std::string(rig) == "SimpleSkin/SimpleSkin.gltf") EXPECT_FALSE(has_ext);
+    if (std::string(rig) == "SimpleSkin/SimpleSkin.gltf") {
+      EXPECT_FALSE(has_ext);
+    }
     EXPECT_EQ(validate(packed).errors, 0) << rig;
   }
 }
