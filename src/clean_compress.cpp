@@ -155,8 +155,7 @@ std::size_t stored_bytes(const std::vector<Candidate>& cands) {
     const std::size_t keys = c.write.times.size();
     std::vector<float> values{float(c.encoding), float(c.meshopt_bits)};
     for (const glm::quat& q : c.write.values) values.insert(values.end(), {q.x, q.y, q.z, q.w});
-    if (outputs.insert(std::move(values)).second)
-      bytes += encoded_bytes(keys, c.encoding) - 4 * keys;
+    if (outputs.insert(std::move(values)).second) bytes += candidate_bytes(c) - 4 * keys;
     if (inputs.insert(c.write.times).second) bytes += 4 * keys;
   }
   return bytes;
@@ -174,8 +173,7 @@ std::vector<double> donor_weights(const Compressor& comp, const Pass& pass, std:
     if (c.tolerance_rad <= 0.0 || c.dropped || node < 0 || static_cast<std::size_t>(node) >= n)
       return;
     const Candidate tight = comp.compress_one(i, 0.25 * c.tolerance_rad);
-    donor[i] = encoded_bytes(tight.write.times.size(), tight.encoding) <=
-               encoded_bytes(c.write.times.size(), c.encoding);
+    donor[i] = candidate_bytes(tight) <= candidate_bytes(c);
   });
   std::vector<double> w(n, 1.0);
   std::size_t donors = 0, takers = 0;
@@ -216,7 +214,7 @@ int promote(const Compressor& comp, const std::vector<double>& bound, Pass& pass
   const std::size_t tracks = comp.cleaned.size();
   std::vector<Candidate> looser(tracks);
   std::vector<std::size_t> saving(tracks, 0);
-  auto bytes = [](const Candidate& c) { return encoded_bytes(c.write.times.size(), c.encoding); };
+  auto bytes = [](const Candidate& c) { return candidate_bytes(c); };
   const std::size_t total = stored_bytes(pass.cands);
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
@@ -274,7 +272,7 @@ std::vector<Rescue> find_rescues(const Compressor& comp, const Pass& pass,
                                  const std::vector<double>& bound) {
   const std::size_t tracks = comp.cleaned.size();
   std::vector<Rescue> found(tracks);
-  auto bytes = [](const Candidate& c) { return encoded_bytes(c.write.times.size(), c.encoding); };
+  auto bytes = [](const Candidate& c) { return candidate_bytes(c); };
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
     if (c.encoding != Encoding::Float || c.tolerance_rad <= 0.0 || c.dropped || c.constant) return;

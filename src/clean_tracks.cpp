@@ -219,8 +219,12 @@ void keep_duration_and_channels(const Animation& anim, std::vector<Candidate>& c
 
 }  // namespace
 
-bool compressible(const RotationTrack& t) {
-  return t.interpolation != Interpolation::CubicSpline && !t.times.empty();
+bool compressible(const RotationTrack& t) { return !t.times.empty(); }
+
+std::size_t candidate_bytes(const Candidate& c) {
+  const std::size_t keys = c.write.times.size();
+  const std::size_t per = encoded_bytes(1, c.encoding) - 4;  // one quaternion
+  return keys * (4 + per * (c.write.interpolation == Interpolation::CubicSpline ? 3 : 1));
 }
 
 // The source's own storage, when it is no larger than `c` (ties keep the source).
@@ -245,7 +249,8 @@ void Compressor::prefer_stored(std::size_t i, Candidate& c) const {
 Candidate Compressor::compress_one(std::size_t i, double tol) const {
   const RotationTrack& src = cleaned[i];
   const auto node = static_cast<std::size_t>(anim.rotations[i].node);
-  Candidate c = src.interpolation == Interpolation::Step
+  Candidate c = src.interpolation == Interpolation::CubicSpline ? compress_cubic(src, tol, options)
+                : src.interpolation == Interpolation::Step
                     ? compress_step(src, tol, options)
                     : compress_linear(
                           src, tol, src.times.front() <= anim.start || src.times.back() >= anim.end,

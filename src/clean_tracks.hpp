@@ -29,8 +29,16 @@ struct Candidate {
   const RotationTrack& played() const { return decoded ? *decoded : write; }
 };
 
-// Whether compression may rewrite the track (LINEAR or STEP, with keys).
+// Whether compression may rewrite the track (any interpolation, with keys).
 bool compressible(const RotationTrack& t);
+
+// Bytes the candidate's output and time accessors hold (CUBICSPLINE: three quaternions a key).
+std::size_t candidate_bytes(const Candidate& c);
+
+// A CUBICSPLINE track within `tol` (clean_cubic.cpp): every key kept, values and tangents in the
+// smallest integer encoding whose decoded spline, played as a player plays it, fits; else as it
+// is.
+Candidate compress_cubic(const RotationTrack& src, double tol, const CleanOptions& o);
 
 struct Compressor {
   const Skeleton& skeleton;

@@ -3,6 +3,7 @@
 // every played value and every error is known in closed form.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -248,6 +249,60 @@ TEST(Clean, CubicSplineAtSourceRateKeepsItsSigns) {
     EXPECT_EQ(out.out_tangents[k], source.out_tangents[k]);
   }
   EXPECT_LE(c.max_angle_deg, 1e-3);
+}
+
+// The spec's cubic Hermite of a CUBICSPLINE rotation track at time t (3.11, written out here as
+// an independent check), normalized.
+glm::dquat hermite_at(const RotationTrack& t, double time) {
+  std::size_t k = 0;
+  while (k + 2 < t.times.size() && time >= t.times[k + 1]) ++k;
+  const double dt = t.times[k + 1] - t.times[k];
+  const double s = std::clamp((time - t.times[k]) / dt, 0.0, 1.0), s2 = s * s, s3 = s2 * s;
+  const double a = 2 * s3 - 3 * s2 + 1, b = (s3 - 2 * s2 + s) * dt, c = -2 * s3 + 3 * s2,
+               d = (s3 - s2) * dt;
+  auto dq = [](const glm::quat& q) { return glm::dquat(q.w, q.x, q.y, q.z); };
+  const glm::dquat q = a * dq(t.values[k]) + b * dq(t.out_tangents[k]) + c * dq(t.values[k + 1]) +
+                       d * dq(t.in_tangents[k + 1]);
+  return q * (1.0 / std::sqrt(glm::dot(q, q)));
+}
+
+// glTF allows normalized integers for every rotation output, CUBICSPLINE included: a spline
+// whose tangents fit in [-1, 1] is stored in shorts when its decoded curve fits the budget (the
+// bone's vertices at 30 mm: 0.1 mm is 0.19 degrees), its keys and signs kept; one whose tangents
+// do not fit stays float.
+TEST(Clean, CubicSplineTracksAreQuantizedWithinTheBudget) {
+  // A turn about z at 30 degrees a second: tangents (d/dt of the key) of 0.26 at most.
+  const double rate = 30.0 * kPi / 180.0;
+  std::vector<glm::quat> values, tangents;
+  for (int k = 0; k < 4; ++k) {
+    const double h = k * rate / 2.0;
+    values.push_back(about_z(30.0 * k));
+    tangents.push_back(
+        glm::quat(float(-std::sin(h) * rate / 2), 0.0f, 0.0f, float(std::cos(h) * rate / 2)));
+  }
+  for (bool large : {false, true}) {
+    RotationTrack t = track(Interpolation::CubicSpline, {0.0f, 1.0f, 2.0f, 3.0f}, values);
+    t.in_tangents = t.out_tangents = tangents;
+    if (large) t.out_tangents[1].z = 1.5f;  // beyond what a normalized integer holds
+    const RotationTrack source = t;
+    Document doc = doc_with(t);
+    const CleanReport report = clean_document(doc, CleanOptions{});
+    EXPECT_EQ(report.animations[0].nodes_over_budget, 0u);
+    const RotationChannel& rc = doc.animations[0].rotations[0];
+    EXPECT_EQ(rc.track.interpolation, Interpolation::CubicSpline);
+    ASSERT_EQ(rc.track.times, source.times);
+    EXPECT_EQ(rc.encoding, large ? Encoding::Float : Encoding::Int16);
+    double worst = 0.0;
+    for (double time = 0.0; time <= 3.0; time += 0.001) {
+      const glm::dquat a = hermite_at(source, time), b = hermite_at(rc.track, time);
+      worst = std::max(worst, 2.0 * std::acos(std::min(1.0, std::abs(glm::dot(a, b)))));
+    }
+    EXPECT_LE(worst * 180.0 / kPi, 0.19) << (large ? "float" : "shorts");
+    if (!large) {
+      EXPECT_GT(worst, 0.0) << "quantized";
+    }
+    for (std::size_t k = 0; k < 4; ++k) EXPECT_GT(dot(rc.track.values[k], source.values[k]), 0.99);
+  }
 }
 
 TEST(Clean, Rate30PutsKeysOnTheExactGridAndKeepsTheLastKeyTime) {
