@@ -36,6 +36,7 @@ constexpr double kMinTakerGain = 2.5;  // weighted over equal split tolerance, f
 constexpr double kHuge = 1e30;
 constexpr int kRescueSteps = 10;  // rescue tolerances up to 2^5 = 32 times a float track's own
 constexpr std::size_t kRescueSingles = 3;
+constexpr std::size_t kRescueLeaveOneOut = 6;
 constexpr double kRescueSlack = 2.0;
 constexpr double kRescueGain = 0.98;  // a tighter f must cut the worst ratio by 2 % to go on
 constexpr int kRescueRounds = 4;
@@ -318,6 +319,14 @@ int rescue_floats(const Skeleton& skeleton, const BudgetOptions& bo,
   if (rescues.empty()) return 0;
   std::vector<std::vector<const Rescue*>> sets(1);
   for (const Rescue& r : rescues) sets[0].push_back(&r);
+  // Then all but one (the one left out may be the one whose own error the others cannot pay
+  // for), for a few rescues, and then one at a time.
+  if (rescues.size() > 2 && rescues.size() <= kRescueLeaveOneOut)
+    for (std::size_t out = rescues.size(); out-- > 0;) {
+      sets.emplace_back();
+      for (std::size_t k = 0; k < rescues.size(); ++k)
+        if (k != out) sets.back().push_back(&rescues[k]);
+    }
   if (rescues.size() > 1)
     for (std::size_t k = 0; k < rescues.size() && k < kRescueSingles; ++k)
       sets.push_back({&rescues[k]});

@@ -134,8 +134,8 @@ TEST(ThreePlaybackBudget, TightBudgetRescuesFloatTracksAndHoldsInThreeJs) {
   int floats = 0;
   for (const auto& ch : rep["animations"][0]["channels"])
     floats += ch["encoding_out"].get<std::string>() == "float";
-  EXPECT_LE(floats, 2) << "float tracks left under the 16-bit step";
-  EXPECT_LT(rep["animations"][0]["rotation_bytes_out"].get<double>(), 8500.0);
+  EXPECT_LE(floats, 1) << "float tracks left under the 16-bit step";
+  EXPECT_LT(rep["animations"][0]["rotation_bytes_out"].get<double>(), 8100.0);
   const double seen = three_compare(in, out)["max_object_mm"].get<double>();
   EXPECT_LE(seen, 0.0546 * 1.05);
   EXPECT_NEAR(rep["totals"]["max_object_mm"].get<double>(), seen, std::max(0.003, 0.05 * seen));
