@@ -139,3 +139,76 @@ TEST(QuatFast, CountsFlipsAndBadKeysAsSpecified) {
   EXPECT_EQ(keys[1], q(0, 0, 0, 1));
   EXPECT_EQ(keys[4], q(0, 0, 0, -1));
 }
+
+TEST(QuatFast, KernelBlocksMatchTheReferenceOnMixedTracks) {
+  // Long tracks of float-normalized keys (the kernels prove most of them unchanged) with, at
+  // random places inside and across their 64-key blocks: lengths just inside and outside the
+  // certificate's 2^-24, non-unit, zero, NaN, inf and huge keys, sign flips, runs of negated
+  // keys, near-orthogonal pairs of unit keys and components of 2 or more.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  for (unsigned seed = 1; seed <= 12; ++seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> n;
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<glm::quat> keys(3000 + 101 * seed);
+    glm::quat prev = q(0, 0, 0, 1);
+    bool negated_run = false;
+    for (auto& k : keys) {
+      k = prev * q(0.03f * n(rng), 0.03f * n(rng), 0.03f * n(rng), 1.0f);
+      normalize_exact(k);
+      prev = k;
+      if (u(rng) < 0.01f) negated_run = !negated_run;
+      if (negated_run) k = -k;
+      const float r = u(rng);
+      if (r < 0.02f) {
+        k = k * (1.0f + std::ldexp(float(int(u(rng) * 9) - 4), -26));  // around 1 +- 2^-24
+      } else if (r < 0.03f) {
+        k = k * (0.5f + 2.0f * u(rng));
+      } else if (r < 0.035f) {
+        k = -k;
+      } else if (r < 0.04f) {
+        k = near_orthogonal(k, int(u(rng) * 7) - 3, int(u(rng) * 4));
+      } else if (r < 0.042f) {
+        k = q(0, 0, 0, 0);
+      } else if (r < 0.044f) {
+        k[int(u(rng) * 4)] = u(rng) < 0.5f ? nan : -inf;
+      } else if (r < 0.046f) {
+        k = k * 3e37f;
+      } else if (r < 0.048f) {
+        k = k * 2.5f;
+      }
+    }
+    expect_same(keys, "mixed track");
+  }
+  // Keys nearly orthogonal to the one before: the exact dot is a rounding error off 0 and a float
+  // dot has the wrong sign for about one in five, so only sound proofs pass.
+  std::mt19937 rng(99);
+  std::normal_distribution<float> n;
+  std::vector<glm::quat> chain(2000);
+  chain[0] = q(0.3f, -0.5f, 0.1f, 0.80622577f);
+  for (std::size_t i = 1; i < chain.size(); ++i) {
+    glm::quat r = q(n(rng), n(rng), n(rng), n(rng));
+    normalize_exact(r);
+    // Every other key: r minus its component along the key before, unit, in double, then float
+    // (retried while a float dot rounds to exactly 0, which no proof would accept anyway).
+    for (bool tiny = i % 2 == 1; tiny;) {
+      const glm::quat& a = chain[i - 1];
+      double d = 0, v[4];
+      float p[4];
+      for (int j = 0; j < 4; ++j) d += double(a[j]) * r[j];
+      for (int j = 0; j < 4; ++j) v[j] = r[j] - d * a[j];
+      const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+      for (int j = 0; j < 4; ++j) p[j] = a[j] * float(v[j] /= len);  // unit: mostly unchanged
+      if ((p[0] + p[2]) + (p[1] + p[3]) != 0 && (p[0] + p[1]) + (p[2] + p[3]) != 0) {
+        r = q(float(v[0]), float(v[1]), float(v[2]), float(v[3]));
+        tiny = false;
+      } else {
+        r = q(n(rng), n(rng), n(rng), n(rng));
+        normalize_exact(r);
+      }
+    }
+    chain[i] = r;
+  }
+  expect_same(chain, "near-orthogonal chain");
+}
