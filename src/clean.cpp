@@ -12,14 +12,18 @@
 #include "rotclean/clean.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <optional>
 #include <set>
+#include <span>
 #include <string>
 #include <system_error>
 
 #include "clean_compress.hpp"
+#include "content_set.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/gltf_io.hpp"
 #include "rotclean/meshopt_quat.hpp"
@@ -110,18 +114,21 @@ std::size_t output_bytes(std::size_t keys, Interpolation interp, Encoding encodi
   return keys * per * (interp == Interpolation::CubicSpline ? 3 : 1);
 }
 
-// Content key of a written output accessor (what the writer deduplicates on).
-std::string values_key(const RotationChannel& rc, int meshopt_bits) {
-  std::string key = "v" + std::string(to_string(rc.encoding)) + "/" + std::to_string(meshopt_bits) +
-                    "/" + to_string(rc.track.interpolation) + "/";
-  for (const auto* v : {&rc.track.values, &rc.track.in_tangents, &rc.track.out_tangents})
-    key.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(glm::quat));
-  return key;
-}
-
 // Content key of a time array (the writer shares identical time inputs between samplers).
 std::string time_key(const std::vector<float>& times) {
   return std::string(reinterpret_cast<const char*>(times.data()), times.size() * sizeof(float));
+}
+
+using detail::bytes_of;
+using detail::ContentSet;
+
+// A written output accessor: its encoding, filter bits and interpolation, then its content.
+std::pair<std::string, ContentSet::Parts> values_content(const RotationChannel& rc,
+                                                         int meshopt_bits) {
+  return {
+      "v" + std::string(to_string(rc.encoding)) + "/" + std::to_string(meshopt_bits) + "/" +
+          to_string(rc.track.interpolation),
+      {bytes_of(rc.track.values), bytes_of(rc.track.in_tangents), bytes_of(rc.track.out_tangents)}};
 }
 
 }  // namespace
@@ -153,7 +160,8 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
 
   // Rotation data is counted as the files hold it: the writer stores accessors of identical
   // content once, across animations too, and so the totals count each once.
-  std::set<std::string> seen_in, seen_out;
+  std::set<std::string> seen_in;
+  ContentSet seen_out;
   for (std::size_t ai = 0; ai < doc.animations.size(); ++ai) {
     Animation& anim = doc.animations[ai];
     AnimationReport ar;
@@ -281,10 +289,11 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       }
     }
 
-    std::set<std::string> anim_out;
-    auto count_out = [&](std::string key, std::size_t bytes) {
-      if (anim_out.insert(key).second) ar.rotation_bytes_out += bytes;
-      if (seen_out.insert(std::move(key)).second) report.totals.rotation_bytes_out += bytes;
+    ContentSet anim_out;
+    auto count_out = [&](const std::pair<std::string, ContentSet::Parts>& content,
+                         std::size_t bytes) {
+      if (anim_out.insert(content.first, content.second)) ar.rotation_bytes_out += bytes;
+      if (seen_out.insert(content.first, content.second)) report.totals.rotation_bytes_out += bytes;
     };
     for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
       const RotationChannel& rc = anim.rotations[ri];
@@ -296,8 +305,8 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
       if (rc.remove) continue;
       const std::size_t values = output_bytes(cr.keys_out, cr.interpolation_out, cr.encoding_out);
       cr.bytes_out = values + 4 * cr.keys_out;
-      count_out("t" + time_key(rc.track.times), 4 * cr.keys_out);
-      count_out(values_key(rc, cr.meshopt_bits), values);
+      count_out({"t", {bytes_of(rc.track.times), {}, {}}}, 4 * cr.keys_out);
+      count_out(values_content(rc, cr.meshopt_bits), values);
     }
 
     if (!anim.rotations.empty()) {

@@ -18,6 +18,7 @@
 #include <set>
 
 #include "clean_tracks.hpp"
+#include "content_set.hpp"
 #include "parallel.hpp"
 #include "rotclean/budget.hpp"
 #include "rotclean/metric.hpp"
@@ -149,15 +150,18 @@ Pass refine_pass(const Skeleton& skeleton, const BudgetOptions& bo,
 // Rotation bytes the candidates store as the writer does: each distinct output and each distinct
 // time input once (meshopt's compression aside).
 std::size_t stored_bytes(const std::vector<Candidate>& cands) {
-  std::set<std::vector<float>> inputs, outputs;
+  ContentSet inputs, outputs;
   std::size_t bytes = 0;
   for (const Candidate& c : cands) {
     if (c.dropped) continue;
     const std::size_t keys = c.write.times.size();
-    std::vector<float> values{float(c.encoding), float(c.meshopt_bits)};
-    for (const glm::quat& q : c.write.values) values.insert(values.end(), {q.x, q.y, q.z, q.w});
-    if (outputs.insert(std::move(values)).second) bytes += candidate_bytes(c) - 4 * keys;
-    if (inputs.insert(c.write.times).second) bytes += 4 * keys;
+    const std::string header = std::to_string(int(c.encoding)) + "/" +
+                               std::to_string(c.meshopt_bits) + "/" +
+                               std::to_string(int(c.write.interpolation));
+    if (outputs.insert(header, {bytes_of(c.write.values), bytes_of(c.write.in_tangents),
+                                bytes_of(c.write.out_tangents)}))
+      bytes += candidate_bytes(c) - 4 * keys;
+    if (inputs.insert("", {bytes_of(c.write.times), {}, {}})) bytes += 4 * keys;
   }
   return bytes;
 }

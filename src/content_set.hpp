@@ -1,0 +1,51 @@
+// Distinct byte contents, as the writer deduplicates accessors, without copying them: a 128-bit
+// fingerprint finds the candidates and a byte comparison decides. The byte ranges inserted must
+// outlive the set (they point into tracks the caller keeps).
+#pragma once
+#include <algorithm>
+#include <array>
+#include <map>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "fingerprint.hpp"
+
+namespace rotclean::detail {
+
+template <class T>
+std::span<const unsigned char> bytes_of(const std::vector<T>& v) {
+  return {reinterpret_cast<const unsigned char*>(v.data()), v.size() * sizeof(T)};
+}
+
+class ContentSet {
+ public:
+  using Parts = std::array<std::span<const unsigned char>, 3>;
+
+  // True when no content with this header and these parts was inserted before.
+  bool insert(const std::string& header, const Parts& parts) {
+    Fingerprint f;
+    f.add(header.data(), header.size());
+    for (const auto& p : parts) {
+      f.add(p.size());
+      f.add(p.data(), p.size());
+    }
+    std::vector<Entry>& same = entries_[f.bytes()];
+    for (const Entry& e : same)
+      if (e.header == header &&
+          std::equal(e.parts.begin(), e.parts.end(), parts.begin(),
+                     [](const auto& a, const auto& b) { return std::ranges::equal(a, b); }))
+        return false;
+    same.push_back({header, parts});
+    return true;
+  }
+
+ private:
+  struct Entry {
+    std::string header;
+    Parts parts;
+  };
+  std::map<std::string, std::vector<Entry>> entries_;
+};
+
+}  // namespace rotclean::detail
