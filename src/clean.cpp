@@ -138,6 +138,252 @@ bool compresses(const CleanOptions& o) {
          o.write.meshopt;
 }
 
+namespace {
+
+// What every animation's stages share: the document, the options and what follows from them,
+// and the report with its totals. Rotation data is counted as the files hold it: the writer
+// stores accessors of identical content once, across animations too, and so the totals count
+// each once (seen_in, seen_out).
+struct CleanRun {
+  const Document& doc;
+  const CleanOptions& options;
+  CleanReport& report;
+  Skeleton skeleton;
+  bool compress = false;
+  std::string budget;  // the mark compressed tracks carry (budget_key)
+  std::vector<std::pair<int, double>> node_errors;
+  std::set<std::string> seen_in;
+  ContentSet seen_out;
+};
+
+// One animation's state between its stages.
+struct AnimationRun {
+  std::size_t index = 0;
+  AnimationReport ar;
+  std::vector<RotationTrack> reference;  // channel i's source keys normalized, signs as written
+  std::vector<detail::StoredTrack> stored;
+  std::vector<float> grid;            // --rate's uniform grid
+  std::set<std::string> anim_in;      // source accessors counted for this animation
+  std::vector<RotationTrack> played;  // what a player reads when not rc.track (meshopt)
+  std::vector<NodeError> errors;      // the final check's, when compression measured it
+};
+
+// The source's own storage of channel ri, and whether it is kept as stored (it carries this
+// very budget's mark).
+void read_stored(CleanRun& run, AnimationRun& a, std::size_t ri, const RotationChannel& rc) {
+  const RotationTrack& source = a.reference[ri];
+  const auto& o = run.options;
+  detail::StoredTrack& st = a.stored[ri];
+  st.encoding = rc.encoding;
+  st.usable = rc.encoding != Encoding::Float &&
+              source.interpolation != Interpolation::CubicSpline &&
+              (!o.rate_hz || source.interpolation == Interpolation::Step);
+  if (st.usable) {
+    st.track = rc.track;  // decoded codes, not normalized: they re-encode to themselves
+    make_continuous(st.track.values);
+  }
+  st.keep = run.compress && !rc.compressed_at.empty() && rc.compressed_at == run.budget &&
+            source.interpolation != Interpolation::CubicSpline &&
+            (st.usable || rc.encoding == Encoding::Float) &&
+            (!o.rate_hz || source.interpolation == Interpolation::Step);
+}
+
+// The channel's report as read: node, interpolation, keys, storage and bytes (each source
+// accessor counted once: by index, or by content when the document was not loaded from a file).
+ChannelReport report_source(CleanRun& run, AnimationRun& a, std::size_t ri,
+                            const RotationChannel& rc) {
+  auto count_in = [&](std::string key, std::size_t bytes) {
+    if (a.anim_in.insert(key).second) a.ar.rotation_bytes_in += bytes;
+    if (run.seen_in.insert(std::move(key)).second) run.report.totals.rotation_bytes_in += bytes;
+  };
+  ChannelReport cr;
+  cr.animation = static_cast<int>(a.index);
+  cr.channel = rc.channel;
+  cr.node = rc.node;
+  cr.pointer = rc.pointer;
+  if (rc.node >= 0 && static_cast<std::size_t>(rc.node) < run.doc.nodes.size()) {
+    cr.node_name = run.doc.nodes[static_cast<std::size_t>(rc.node)].name;
+    cr.is_joint = run.doc.nodes[static_cast<std::size_t>(rc.node)].is_joint;
+  }
+  cr.interpolation_in = rc.track.interpolation;
+  cr.keys_in = rc.track.times.size();
+  cr.encoding_in = rc.encoding;
+  const std::size_t values = output_bytes(cr.keys_in, cr.interpolation_in, cr.encoding_in);
+  cr.bytes_in = values + 4 * cr.keys_in;
+  count_in(rc.input_accessor >= 0 ? "#" + std::to_string(rc.input_accessor)
+                                  : "t" + time_key(rc.track.times),
+           4 * cr.keys_in);
+  count_in(
+      rc.output_accessor >= 0 ? "o" + std::to_string(rc.output_accessor) : "v" + std::to_string(ri),
+      values);
+  return cr;
+}
+
+// Normalizes the reference's keys in place; returns how many were off unit length beyond the
+// stored encoding's rounding (warned, or refused with --strict). A zero or non-finite key is
+// no rotation at all: an input error.
+std::size_t normalize_source(CleanRun& run, AnimationRun& a, const RotationChannel& rc,
+                             RotationTrack& source) {
+  const Document& doc = run.doc;
+  const double unit_tol = unit_tolerance(rc.encoding);
+  const std::size_t first_bad = first_off_unit(source.values, unit_tol);
+  const NormalizeResult nr = normalize_keys(source.values);
+  std::size_t off_unit = 0;
+  for (std::size_t k = first_bad; k < rc.track.values.size(); ++k) {
+    const glm::quat& q = rc.track.values[k];
+    const double len =
+        std::sqrt(double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w);
+    if (std::abs(len - 1.0) > unit_tol) ++off_unit;
+  }
+  const std::string where = doc.path.string() + ": " + describe(doc, a.index, rc);
+  if (nr.bad_key) {
+    const std::size_t k = *nr.bad_key;
+    std::string when =
+        k < source.times.size() ? " (t = " + std::to_string(source.times[k]) + " s)" : "";
+    throw InputError(where + ": rotation key " + std::to_string(k) + when +
+                     " is all zero or not finite, so it is no rotation at all");
+  }
+  if (off_unit > 0) {
+    if (run.options.strict)
+      throw InputError(where + ": " + std::to_string(off_unit) +
+                       " rotation key(s) off unit length by more than 1e-3 (first: key " +
+                       std::to_string(first_bad) + "); --strict refuses to normalize them");
+    run.report.warnings.push_back(describe(doc, a.index, rc) + ": normalized " +
+                                  std::to_string(off_unit) +
+                                  " rotation key(s) off unit length by more than 1e-3");
+  }
+  return off_unit;
+}
+
+// Stage 1, per channel: the reference (normalized source), the cleaned track (signs continuous
+// where a player takes the short arc; resampled with --rate) written as float unless
+// compression picks a smaller storage, and the channel's report as read.
+void clean_channel(CleanRun& run, AnimationRun& a, std::size_t ri, RotationChannel& rc) {
+  RotationTrack& source = a.reference[ri];
+  source = rc.track;
+  read_stored(run, a, ri, rc);
+  ChannelReport cr = report_source(run, a, ri, rc);
+  cr.normalized = normalize_source(run, a, rc, source);
+  const bool short_arc = source.interpolation != Interpolation::CubicSpline;
+  if (short_arc) cr.flips_fixed = count_flips(source.values);
+  if (run.options.rate_hz && source.interpolation != Interpolation::Step) {
+    rc.track = resample(source, a.grid, run.options.interp);
+    make_continuous(rc.track.values);  // resample promises it; cheap to be sure
+  } else {
+    rc.track = source;
+    if (short_arc) make_continuous(rc.track.values);
+  }
+  detail::StoredTrack& st = a.stored[ri];
+  if (st.keep && !st.usable) st.track = rc.track;  // float keys: the cleaned ones
+  // The report measures exactly what is written; compression marks what it compressed.
+  rc.encoding = Encoding::Float;
+  rc.meshopt_bits = 0;
+  rc.compressed_at.clear();
+  a.ar.channels.push_back(std::move(cr));
+}
+
+// Stage 2: the compression stage (clean_compress.hpp) over the animation's cleaned tracks.
+void compress_stage(CleanRun& run, AnimationRun& a, Animation& anim) {
+  if (!run.compress || anim.rotations.empty()) return;
+  std::vector<RotationTrack> cleaned;
+  for (const RotationChannel& rc : anim.rotations) cleaned.push_back(rc.track);
+  detail::AnimationOutcome outcome = detail::compress_animation(
+      run.skeleton, anim, cleaned, a.reference, a.stored, run.node_errors, run.options);
+  a.ar.budget_scale = outcome.budget_scale;
+  a.ar.budget_evaluations = outcome.evaluations;
+  a.errors = std::move(outcome.errors);
+  for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
+    ChannelReport& cr = a.ar.channels[ri];
+    cr.constant = outcome.tracks[ri].constant;
+    cr.dropped = outcome.tracks[ri].dropped;
+    cr.tolerance_deg = outcome.tracks[ri].tolerance_rad * 180.0 / std::acos(-1.0);
+    a.played.push_back(std::move(outcome.tracks[ri].played));
+  }
+}
+
+// Stage 3: what is written, and its bytes as the writer stores them.
+void report_output(CleanRun& run, AnimationRun& a, const Animation& anim) {
+  ContentSet anim_out;
+  auto count_out = [&](const std::pair<std::string, ContentSet::Parts>& content,
+                       std::size_t bytes) {
+    if (anim_out.insert(content.first, content.second)) a.ar.rotation_bytes_out += bytes;
+    if (run.seen_out.insert(content.first, content.second))
+      run.report.totals.rotation_bytes_out += bytes;
+  };
+  for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
+    const RotationChannel& rc = anim.rotations[ri];
+    ChannelReport& cr = a.ar.channels[ri];
+    cr.interpolation_out = rc.track.interpolation;
+    cr.encoding_out = rc.encoding;
+    cr.meshopt_bits = run.options.write.meshopt ? rc.meshopt_bits : 0;
+    cr.keys_out = rc.remove ? 0 : rc.track.times.size();
+    if (rc.remove) continue;
+    const std::size_t values = output_bytes(cr.keys_out, cr.interpolation_out, cr.encoding_out);
+    cr.bytes_out = values + 4 * cr.keys_out;
+    count_out({"t", {bytes_of(rc.track.times), {}, {}}}, 4 * cr.keys_out);
+    count_out(values_content(rc, cr.meshopt_bits), values);
+  }
+}
+
+// A node over its bound after compression: a warning (the first three per animation).
+void warn_over_budget(CleanRun& run, AnimationRun& a, std::size_t v, double mm, double bound) {
+  if (++a.ar.nodes_over_budget > 3) return;
+  const Document& doc = run.doc;
+  run.report.warnings.push_back(
+      "animation " + std::to_string(a.index) + ": node " + std::to_string(v) +
+      (v < doc.nodes.size() && !doc.nodes[v].name.empty() ? " " + quoted(doc.nodes[v].name) : "") +
+      " errs " + std::to_string(mm) + " mm, over its " + std::to_string(bound) +
+      " mm budget (resampling, or tracks compression cannot change, exceed it)");
+}
+
+// Stage 4: the errors of what is written against the source (the final check's when
+// compression ran, measured here otherwise), per channel and in the totals.
+void report_errors(CleanRun& run, AnimationRun& a, const Animation& anim) {
+  if (anim.rotations.empty()) return;
+  if (a.errors.empty()) {
+    std::vector<const RotationTrack*> ref_ptrs, out_ptrs;
+    for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
+      ref_ptrs.push_back(&a.reference[ri]);
+      out_ptrs.push_back(a.played.empty() ? &anim.rotations[ri].track : &a.played[ri]);
+    }
+    MeasureOptions mo;
+    mo.shell_mm = run.options.shell_mm;
+    mo.subdivisions = std::max(4, run.options.measure_subdivisions);
+    mo.jobs = run.options.jobs;
+    a.errors =
+        detail::measure_for_player(run.skeleton, anim, ref_ptrs, out_ptrs, mo, run.options.player);
+  }
+  const std::vector<NodeError>& errors = a.errors;
+  const std::vector<double> bound =
+      detail::node_bounds_mm(errors.size(), run.options.max_error_mm, run.node_errors);
+  for (std::size_t v = 0; run.compress && v < errors.size(); ++v)
+    if (errors[v].max_object_mm > bound[v])
+      warn_over_budget(run, a, v, errors[v].max_object_mm, bound[v]);
+  for (ChannelReport& cr : a.ar.channels) {
+    if (cr.node < 0 || static_cast<std::size_t>(cr.node) >= errors.size()) continue;
+    cr.max_angle_deg = errors[static_cast<std::size_t>(cr.node)].max_angle_deg;
+    cr.max_object_mm = errors[static_cast<std::size_t>(cr.node)].max_object_mm;
+  }
+  Totals& totals = run.report.totals;
+  for (const NodeError& e : errors) {
+    totals.max_angle_deg = std::max(totals.max_angle_deg, e.max_angle_deg);
+    totals.max_object_mm = std::max(totals.max_object_mm, e.max_object_mm);
+  }
+}
+
+void add_totals(Totals& totals, const AnimationReport& ar) {
+  totals.nodes_over_budget += ar.nodes_over_budget;
+  for (const ChannelReport& cr : ar.channels) {
+    totals.channels += 1;
+    totals.keys_in += cr.keys_in;
+    totals.keys_out += cr.keys_out;
+    totals.flips_fixed += cr.flips_fixed;
+    totals.normalized += cr.normalized;
+  }
+}
+
+}  // namespace
+
 CleanReport clean_document(Document& doc, const CleanOptions& options) {
   check_options(options);
   CleanReport report;
@@ -145,215 +391,29 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
   report.options = options;
   report.repairs = doc.repairs;
   report.warnings = doc.warnings;
-
-  const Skeleton skeleton = make_skeleton(doc);
-  const bool compress = compresses(options);
-  const std::string budget = compress ? detail::budget_key(options) : std::string();
-  const std::vector<std::pair<int, double>> node_errors =
-      compress ? resolve_joints(doc, options, report.warnings)
-               : std::vector<std::pair<int, double>>{};
-  MeasureOptions measure_options;
-  measure_options.shell_mm = options.shell_mm;
-  measure_options.subdivisions = std::max(4, options.measure_subdivisions);
-  measure_options.reference_blend = Blend::Slerp;  // the source as a glTF player plays it
-  measure_options.candidate_blend = Blend::Slerp;  // and so is the output played
-
-  // Rotation data is counted as the files hold it: the writer stores accessors of identical
-  // content once, across animations too, and so the totals count each once.
-  std::set<std::string> seen_in;
-  ContentSet seen_out;
+  CleanRun run{doc, options, report, make_skeleton(doc), false, {}, {}, {}, {}};
+  run.compress = compresses(options);
+  if (run.compress) {
+    run.budget = detail::budget_key(options);
+    run.node_errors = resolve_joints(doc, options, report.warnings);
+  }
   for (std::size_t ai = 0; ai < doc.animations.size(); ++ai) {
     Animation& anim = doc.animations[ai];
-    AnimationReport ar;
-    ar.index = static_cast<int>(ai);
-    ar.name = anim.name;
-    ar.duration = anim.end - anim.start;
-
-    // reference[i]: channel i's source keys normalized, signs as written.
-    std::vector<RotationTrack> reference(anim.rotations.size());
-    std::vector<float> grid;
-    if (options.rate_hz) grid = uniform_grid(anim.start, anim.end, *options.rate_hz);
-    // Source accessors, each counted once: by index, or by content when the document was not
-    // loaded from a file.
-    std::set<std::string> anim_in;
-    auto count_in = [&](std::string key, std::size_t bytes) {
-      if (anim_in.insert(key).second) ar.rotation_bytes_in += bytes;
-      if (seen_in.insert(std::move(key)).second) report.totals.rotation_bytes_in += bytes;
-    };
-    std::vector<detail::StoredTrack> stored(anim.rotations.size());
-
-    for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
-      RotationChannel& rc = anim.rotations[ri];
-      RotationTrack& source = reference[ri];
-      source = rc.track;
-      detail::StoredTrack& st = stored[ri];
-      st.encoding = rc.encoding;
-      st.usable = rc.encoding != Encoding::Float &&
-                  source.interpolation != Interpolation::CubicSpline &&
-                  (!options.rate_hz || source.interpolation == Interpolation::Step);
-      if (st.usable) {
-        st.track = rc.track;  // decoded codes, not normalized: they re-encode to themselves
-        make_continuous(st.track.values);
-      }
-      st.keep = compress && !rc.compressed_at.empty() && rc.compressed_at == budget &&
-                source.interpolation != Interpolation::CubicSpline &&
-                (st.usable || rc.encoding == Encoding::Float) &&
-                (!options.rate_hz || source.interpolation == Interpolation::Step);
-
-      ChannelReport cr;
-      cr.animation = static_cast<int>(ai);
-      cr.channel = rc.channel;
-      cr.node = rc.node;
-      cr.pointer = rc.pointer;
-      if (rc.node >= 0 && static_cast<std::size_t>(rc.node) < doc.nodes.size()) {
-        cr.node_name = doc.nodes[static_cast<std::size_t>(rc.node)].name;
-        cr.is_joint = doc.nodes[static_cast<std::size_t>(rc.node)].is_joint;
-      }
-      cr.interpolation_in = source.interpolation;
-      cr.keys_in = source.times.size();
-      cr.encoding_in = rc.encoding;
-      cr.bytes_in = output_bytes(cr.keys_in, cr.interpolation_in, cr.encoding_in) + 4 * cr.keys_in;
-      count_in(rc.input_accessor >= 0 ? "#" + std::to_string(rc.input_accessor)
-                                      : "t" + time_key(rc.track.times),
-               4 * cr.keys_in);
-      count_in(rc.output_accessor >= 0 ? "o" + std::to_string(rc.output_accessor)
-                                       : "v" + std::to_string(ri),
-               output_bytes(cr.keys_in, cr.interpolation_in, cr.encoding_in));
-
-      const double unit_tol = unit_tolerance(rc.encoding);
-      const std::size_t first_bad = first_off_unit(source.values, unit_tol);
-      NormalizeResult nr = normalize_keys(source.values);
-      nr.off_unit = 0;
-      for (std::size_t k = first_bad; k < rc.track.values.size(); ++k) {
-        const glm::quat& q = rc.track.values[k];
-        const double len = std::sqrt(double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z +
-                                     double(q.w) * q.w);
-        if (std::abs(len - 1.0) > unit_tol) ++nr.off_unit;
-      }
-      if (nr.bad_key) {
-        const std::size_t k = *nr.bad_key;
-        std::string when =
-            k < source.times.size() ? " (t = " + std::to_string(source.times[k]) + " s)" : "";
-        throw InputError(doc.path.string() + ": " + describe(doc, ai, rc) + ": rotation key " +
-                         std::to_string(k) + when +
-                         " is all zero or not finite, so it is no rotation at all");
-      }
-      if (nr.off_unit > 0) {
-        if (options.strict)
-          throw InputError(doc.path.string() + ": " + describe(doc, ai, rc) + ": " +
-                           std::to_string(nr.off_unit) +
-                           " rotation key(s) off unit length by more than 1e-3 (first: key " +
-                           std::to_string(first_bad) + "); --strict refuses to normalize them");
-        report.warnings.push_back(describe(doc, ai, rc) + ": normalized " +
-                                  std::to_string(nr.off_unit) +
-                                  " rotation key(s) off unit length by more than 1e-3");
-      }
-      cr.normalized = nr.off_unit;
-
-      const bool short_arc = source.interpolation != Interpolation::CubicSpline;
-      if (short_arc) cr.flips_fixed = count_flips(source.values);
-
-      if (options.rate_hz && source.interpolation != Interpolation::Step) {
-        rc.track = resample(source, grid, options.interp);
-        make_continuous(rc.track.values);  // resample promises it; cheap to be sure
-      } else {
-        rc.track = source;
-        if (short_arc) make_continuous(rc.track.values);
-      }
-      // Float unless compression picks a smaller storage: the report measures exactly what
-      // is written.
-      if (st.keep && !st.usable) st.track = rc.track;  // float keys: the cleaned ones
-      rc.encoding = Encoding::Float;
-      rc.meshopt_bits = 0;
-      rc.compressed_at.clear();  // compression marks what it compressed
-      ar.channels.push_back(std::move(cr));
-    }
-
-    // What a player reads from the written tracks (differs from rc.track only for meshopt).
-    std::vector<RotationTrack> played;
-    std::vector<NodeError> errors;  // the final check's, when compression measured it
-    if (compress && !anim.rotations.empty()) {
-      std::vector<RotationTrack> cleaned;
-      for (const RotationChannel& rc : anim.rotations) cleaned.push_back(rc.track);
-      detail::AnimationOutcome outcome = detail::compress_animation(
-          skeleton, anim, cleaned, reference, stored, node_errors, options);
-      ar.budget_scale = outcome.budget_scale;
-      errors = std::move(outcome.errors);
-      ar.budget_evaluations = outcome.evaluations;
-      for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
-        ChannelReport& cr = ar.channels[ri];
-        cr.constant = outcome.tracks[ri].constant;
-        cr.dropped = outcome.tracks[ri].dropped;
-        cr.tolerance_deg = outcome.tracks[ri].tolerance_rad * 180.0 / std::acos(-1.0);
-        played.push_back(std::move(outcome.tracks[ri].played));
-      }
-    }
-
-    ContentSet anim_out;
-    auto count_out = [&](const std::pair<std::string, ContentSet::Parts>& content,
-                         std::size_t bytes) {
-      if (anim_out.insert(content.first, content.second)) ar.rotation_bytes_out += bytes;
-      if (seen_out.insert(content.first, content.second)) report.totals.rotation_bytes_out += bytes;
-    };
-    for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
-      const RotationChannel& rc = anim.rotations[ri];
-      ChannelReport& cr = ar.channels[ri];
-      cr.interpolation_out = rc.track.interpolation;
-      cr.encoding_out = rc.encoding;
-      cr.meshopt_bits = options.write.meshopt ? rc.meshopt_bits : 0;
-      cr.keys_out = rc.remove ? 0 : rc.track.times.size();
-      if (rc.remove) continue;
-      const std::size_t values = output_bytes(cr.keys_out, cr.interpolation_out, cr.encoding_out);
-      cr.bytes_out = values + 4 * cr.keys_out;
-      count_out({"t", {bytes_of(rc.track.times), {}, {}}}, 4 * cr.keys_out);
-      count_out(values_content(rc, cr.meshopt_bits), values);
-    }
-
-    if (!anim.rotations.empty()) {
-      std::vector<const RotationTrack*> ref_ptrs, out_ptrs;
-      for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
-        ref_ptrs.push_back(&reference[ri]);
-        out_ptrs.push_back(played.empty() ? &anim.rotations[ri].track : &played[ri]);
-      }
-      MeasureOptions mo = measure_options;
-      mo.jobs = options.jobs;
-      if (errors.empty())
-        errors = detail::measure_for_player(skeleton, anim, ref_ptrs, out_ptrs, mo, options.player);
-      const std::vector<double> bound =
-          detail::node_bounds_mm(errors.size(), options.max_error_mm, node_errors);
-      for (std::size_t v = 0; compress && v < errors.size(); ++v)
-        if (errors[v].max_object_mm > bound[v]) {
-          ++ar.nodes_over_budget;
-          if (ar.nodes_over_budget <= 3)
-            report.warnings.push_back(
-                "animation " + std::to_string(ai) + ": node " + std::to_string(v) +
-                (v < doc.nodes.size() && !doc.nodes[v].name.empty()
-                     ? " " + rotclean::quoted(doc.nodes[v].name)
-                     : "") +
-                " errs " + std::to_string(errors[v].max_object_mm) + " mm, over its " +
-                std::to_string(bound[v]) +
-                " mm budget (resampling, or tracks compression cannot change, exceed it)");
-        }
-      for (ChannelReport& cr : ar.channels) {
-        if (cr.node < 0 || static_cast<std::size_t>(cr.node) >= errors.size()) continue;
-        cr.max_angle_deg = errors[static_cast<std::size_t>(cr.node)].max_angle_deg;
-        cr.max_object_mm = errors[static_cast<std::size_t>(cr.node)].max_object_mm;
-      }
-      for (const NodeError& e : errors) {
-        report.totals.max_angle_deg = std::max(report.totals.max_angle_deg, e.max_angle_deg);
-        report.totals.max_object_mm = std::max(report.totals.max_object_mm, e.max_object_mm);
-      }
-    }
-
-    report.totals.nodes_over_budget += ar.nodes_over_budget;
-    for (const ChannelReport& cr : ar.channels) {
-      report.totals.channels += 1;
-      report.totals.keys_in += cr.keys_in;
-      report.totals.keys_out += cr.keys_out;
-      report.totals.flips_fixed += cr.flips_fixed;
-      report.totals.normalized += cr.normalized;
-    }
-    report.animations.push_back(std::move(ar));
+    AnimationRun a;
+    a.index = ai;
+    a.ar.index = static_cast<int>(ai);
+    a.ar.name = anim.name;
+    a.ar.duration = anim.end - anim.start;
+    a.reference.resize(anim.rotations.size());
+    a.stored.resize(anim.rotations.size());
+    if (options.rate_hz) a.grid = uniform_grid(anim.start, anim.end, *options.rate_hz);
+    for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri)
+      clean_channel(run, a, ri, anim.rotations[ri]);
+    compress_stage(run, a, anim);
+    report_output(run, a, anim);
+    report_errors(run, a, anim);
+    add_totals(report.totals, a.ar);
+    report.animations.push_back(std::move(a.ar));
   }
   report.totals.animations = report.animations.size();
   return report;
