@@ -15,6 +15,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "diff_eval.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/metric.hpp"
 #include "rotclean/playback.hpp"
@@ -63,21 +64,7 @@ std::vector<DiffMode> parse_diff_modes(std::string_view list) {
   return modes;
 }
 
-namespace {
-
-// A candidate rotation: a track (its keys join the grid) played with `blend` when LINEAR, or a
-// squad curve through the same keys. as_decoded: the keys are a file's as decoded, played as
-// three.js plays them (never renormalized, see playback.hpp).
-struct Candidate {
-  RotationTrack track;
-  Blend blend = Blend::Slerp;
-  std::optional<SquadCurve> squad;
-  bool as_decoded = false;
-  glm::quat at(float t) const {
-    if (squad) return sample(*squad, t);
-    return as_decoded ? glm::quat(sample_as_decoded(track, t, blend)) : sample(track, t, blend);
-  }
-};
+namespace detail::diff_eval {
 
 // The track as a player sees it: LINEAR / STEP keys normalized (sign classes kept, so the turn
 // direction is the source's); CUBICSPLINE exactly as stored (its result is normalized anyway).
@@ -253,13 +240,6 @@ class Instant {
   std::vector<const RotationTrack*> ref_ptr_, cand_ptr_;
 };
 
-struct Comparison {
-  const Animation* anim = nullptr;  // hierarchy motion (translations, scales) and time range
-  std::vector<const RotationTrack*> ref;
-  std::vector<const Candidate*> cand;
-  bool as_decoded = false;  // candidates are a file's decoded keys, applied as they are
-};
-
 // Evaluates one comparison on the dense grid. `channels` arrives with its identity fields set.
 ModeDiff evaluate(const Document& doc, const Skeleton& skeleton, const Comparison& cmp,
                   std::string mode, std::vector<ChannelDiff> channels, const DiffOptions& options) {
@@ -333,9 +313,6 @@ ModeDiff evaluate(const Document& doc, const Skeleton& skeleton, const Compariso
   md.channels = std::move(channels);
   return md;
 }
-
-// The path is drawn, not measured: a finer grid than the metric's makes smooth curves.
-constexpr int kPathSubdivisions = 16;
 
 // A long animation's path would be a scribble of loops: keep the 4 seconds around the worst
 // error (the picture says which).
@@ -469,7 +446,9 @@ void validate(const DiffOptions& options) {
     throw UsageError("--grid-hz must be a non-negative number of Hz");
 }
 
-}  // namespace
+}  // namespace detail::diff_eval
+
+using namespace detail::diff_eval;
 
 DiffResult diff_modes(const Document& doc, const DiffOptions& options) {
   validate(options);
@@ -544,220 +523,6 @@ DiffResult diff_modes(const Document& doc, const DiffOptions& options) {
     r.path->node = t.worst_node;
     r.path->node_name = t.worst_node_name;
   }
-  return r;
-}
-
-namespace {
-
-// Index of the element of `b` whose name matches `name` (non-empty and unique in both), else -1.
-template <typename Named>
-int match_by_name(const std::string& name, const std::vector<Named>& b,
-                  const std::function<const std::string&(const Named&)>& get) {
-  if (name.empty()) return -1;
-  int found = -1;
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    if (get(b[i]) == name) {
-      if (found >= 0) return -1;  // ambiguous
-      found = int(i);
-    }
-  }
-  return found;
-}
-
-bool same_track(const Vec3Track& x, const Vec3Track& y) {
-  return x.interpolation == y.interpolation && x.times == y.times && x.values == y.values &&
-         x.in_tangents == y.in_tangents && x.out_tangents == y.out_tangents;
-}
-
-std::string fmt_seconds(float s) {
-  std::ostringstream o;
-  o.precision(6);
-  o << s << " s";
-  return o.str();
-}
-
-}  // namespace
-
-DiffResult diff_documents(const Document& a, const Document& b, const DiffOptions& options) {
-  validate(options);
-  DiffResult r;
-  r.two_files = true;
-  r.file_a = a.path.string();
-  r.file_b = b.path.string();
-  r.shell_mm = options.shell_mm;
-  r.modes = {"b"};
-  for (const std::string& w : a.warnings) r.warnings.push_back(r.file_a + ": " + w);
-  for (const std::string& w : b.warnings) r.warnings.push_back(r.file_b + ": " + w);
-  const Skeleton skeleton = make_skeleton(a);
-
-  // Nodes: A's nodes B lacks, and B's extra nodes.
-  // Nodes by name (unique in both files), then the rest by index.
-  std::vector<int> a_to_b(a.nodes.size(), -1);
-  std::vector<bool> b_used(b.nodes.size(), false);
-  const std::function<const std::string&(const Node&)> node_name =
-      [](const Node& x) -> const std::string& { return x.name; };
-  for (std::size_t i = 0; i < a.nodes.size(); ++i) {
-    if (match_by_name(a.nodes[i].name, a.nodes, node_name) != int(i)) continue;
-    const int j = match_by_name(a.nodes[i].name, b.nodes, node_name);
-    if (j >= 0) a_to_b[i] = j, b_used[std::size_t(j)] = true;
-  }
-  for (std::size_t i = 0; i < a.nodes.size() && i < b.nodes.size(); ++i)
-    if (a_to_b[i] < 0 && !b_used[i]) a_to_b[i] = int(i), b_used[i] = true;
-  for (std::size_t i = 0; i < a.nodes.size(); ++i)
-    if (a_to_b[i] < 0) r.structural.push_back("node " + node_label(a, int(i)) + " missing in B");
-  for (std::size_t i = 0; i < b.nodes.size(); ++i)
-    if (!b_used[i]) r.structural.push_back("node " + node_label(b, int(i)) + " only in B");
-
-  // Animations: by name, else by index among those not matched by name.
-  std::vector<int> anim_b(a.animations.size(), -1);
-  std::vector<bool> anim_b_used(b.animations.size(), false);
-  const std::function<const std::string&(const Animation&)> anim_name =
-      [](const Animation& x) -> const std::string& { return x.name; };
-  for (std::size_t i = 0; i < a.animations.size(); ++i) {
-    const int j = match_by_name(a.animations[i].name, b.animations, anim_name);
-    if (j >= 0 && !anim_b_used[std::size_t(j)]) anim_b[i] = j, anim_b_used[std::size_t(j)] = true;
-  }
-  for (std::size_t i = 0; i < a.animations.size(); ++i)
-    if (anim_b[i] < 0 && i < b.animations.size() && !anim_b_used[i])
-      anim_b[i] = int(i), anim_b_used[i] = true;
-  for (std::size_t i = 0; i < b.animations.size(); ++i)
-    if (!anim_b_used[i])
-      r.structural.push_back("animation " + animation_label(b.animations[i], int(i)) +
-                             " only in B (not compared)");
-
-  for (std::size_t ai = 0; ai < a.animations.size(); ++ai) {
-    const Animation& aa = a.animations[ai];
-    const std::string alabel = "animation " + animation_label(aa, int(ai));
-    if (anim_b[ai] < 0) {
-      r.structural.push_back(alabel + " missing in B (not compared)");
-      continue;
-    }
-    const Animation& ba = b.animations[std::size_t(anim_b[ai])];
-    if (aa.name != ba.name)
-      r.structural.push_back(alabel + " matched by index to B's " +
-                             animation_label(ba, anim_b[ai]));
-    if (std::fabs(double(aa.end - aa.start) - double(ba.end - ba.start)) > 1e-6 ||
-        aa.start != ba.start)
-      r.structural.push_back(alabel + ": time range " + fmt_seconds(aa.start) + " to " +
-                             fmt_seconds(aa.end) + " in A, " + fmt_seconds(ba.start) + " to " +
-                             fmt_seconds(ba.end) + " in B");
-
-    // Rotation channels of B by node.
-    std::map<int, std::size_t> b_rot_by_node;
-    for (std::size_t j = 0; j < ba.rotations.size(); ++j) b_rot_by_node[ba.rotations[j].node] = j;
-    std::vector<bool> b_rot_used(ba.rotations.size(), false);
-
-    std::vector<RotationTrack> refs, b_tracks;
-    std::vector<Candidate> cands;
-    std::vector<ChannelDiff> channels;
-    refs.reserve(aa.rotations.size());
-    cands.reserve(aa.rotations.size());
-    for (std::size_t i = 0; i < aa.rotations.size(); ++i) {
-      const RotationChannel& rc = aa.rotations[i];
-      refs.push_back(rc.track);  // A as decoded too: what a player shows of each file
-      ChannelDiff ch = channel_identity(a, aa, i);
-      const int nb = rc.node >= 0 ? a_to_b[std::size_t(rc.node)] : -1;
-      auto it = nb >= 0 ? b_rot_by_node.find(nb) : b_rot_by_node.end();
-      if (it == b_rot_by_node.end() && nb < 0 && i < ba.rotations.size() && !b_rot_used[i]) {
-        it = b_rot_by_node.find(ba.rotations[i].node);  // node unmatched: fall back to index
-      }
-      if (it != b_rot_by_node.end() && !b_rot_used[it->second]) {
-        const RotationTrack& bt = ba.rotations[it->second].track;
-        b_rot_used[it->second] = true;
-        Candidate c;
-        c.track = bt;  // B as decoded: a player applies its keys as they are
-        c.as_decoded = true;
-        cands.push_back(std::move(c));
-        ch.interpolation_cand = bt.interpolation;
-        ch.keys_cand = bt.times.size();
-        if (bt.interpolation != rc.track.interpolation)
-          r.structural.push_back(alabel + ": rotation of node " + ch.node_name + " is " +
-                                 to_string(rc.track.interpolation) + " in A, " +
-                                 to_string(bt.interpolation) + " in B");
-      } else {
-        // B does not animate this node's rotation: a player holds B's rest rotation.
-        glm::quat rest = rc.node >= 0 ? a.nodes[std::size_t(rc.node)].rotation
-                                      : glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
-        if (nb >= 0) rest = b.nodes[std::size_t(nb)].rotation;
-        cands.push_back(constant_candidate(rest, aa.start));
-        cands.back().as_decoded = true;
-        ch.interpolation_cand = Interpolation::Linear;
-        ch.keys_cand = 0;
-        r.structural.push_back(alabel + ": rotation of node " + ch.node_name +
-                               " missing in B (compared with B's rest rotation)");
-      }
-      channels.push_back(std::move(ch));
-    }
-    for (std::size_t j = 0; j < ba.rotations.size(); ++j)
-      if (!b_rot_used[j])
-        r.structural.push_back(alabel + ": rotation of node " +
-                               node_label(b, ba.rotations[j].node) + " only in B (not compared)");
-
-    // Translations and scales: diff measures under A's; say when B's differ.
-    auto compare_vec3 = [&](const std::vector<Vec3Channel>& xa, const std::vector<Vec3Channel>& xb,
-                            const char* what) {
-      for (const Vec3Channel& va : xa) {
-        const int nb = va.node >= 0 ? a_to_b[std::size_t(va.node)] : -1;
-        const Vec3Channel* vb = nullptr;
-        for (const Vec3Channel& c : xb)
-          if (c.node == nb) vb = &c;
-        if (!vb)
-          r.structural.push_back(alabel + ": " + what + " of node " + node_label(a, va.node) +
-                                 " missing in B (diff measures under A's)");
-        else if (!same_track(va.track, vb->track))
-          r.structural.push_back(alabel + ": " + what + " of node " + node_label(a, va.node) +
-                                 " differs in B (diff measures under A's)");
-      }
-      for (const Vec3Channel& vb : xb) {
-        bool found = false;
-        for (const Vec3Channel& va : xa)
-          if (va.node >= 0 && a_to_b[std::size_t(va.node)] == vb.node) found = true;
-        if (!found)
-          r.structural.push_back(alabel + ": " + what + " of node " + node_label(b, vb.node) +
-                                 " only in B (diff measures under A's)");
-      }
-    };
-    compare_vec3(aa.translations, ba.translations, "translation");
-    compare_vec3(aa.scales, ba.scales, "scale");
-
-    // Measure over both files' time ranges.
-    Animation range = aa;
-    range.start = std::min(aa.start, ba.start);
-    range.end = std::max(aa.end, ba.end);
-    std::vector<const RotationTrack*> rp;
-    std::vector<const Candidate*> cp;
-    for (const RotationTrack& t : refs) rp.push_back(&t);
-    for (const Candidate& c : cands) cp.push_back(&c);
-    AnimationDiff ad;
-    ad.index = int(ai);
-    ad.index_b = anim_b[ai];
-    ad.name = aa.name;
-    ad.start = range.start;
-    ad.end = range.end;
-    ad.modes.push_back(
-        evaluate(a, skeleton, Comparison{&range, rp, cp, true}, "b", channels, options));
-    const ModeDiff& md = ad.modes[0];
-    if (options.keep_path && md.worst_node >= 0) {
-      // Kept for the animation with the worst node; replaced when a worse one comes.
-      const ModeDiff* cur =
-          r.path ? &r.animations[std::size_t(r.path->animation)].modes[0] : nullptr;
-      if (!cur || md.max_object_mm > cur->max_object_mm ||
-          (md.max_object_mm == cur->max_object_mm && md.max_angle_deg > cur->max_angle_deg)) {
-        MeasureOptions go;
-        go.subdivisions = std::max(options.subdivisions, kPathSubdivisions);
-        std::vector<const RotationTrack*> keys;
-        for (const Candidate& c : cands) keys.push_back(&c.track);
-        const std::vector<float> times =
-            path_window(dense_grid(range, rp, keys, go), md.worst_time);
-        r.path = vertex_path(skeleton, range, rp, {cp}, md.worst_node, times, options.shell_mm);
-        r.path->animation = int(r.animations.size());
-        r.path->node = md.worst_node;
-        r.path->node_name = md.worst_node_name;
-      }
-    }
-    r.animations.push_back(std::move(ad));
-  }
-  fill_totals(r);
   return r;
 }
 
