@@ -27,10 +27,49 @@ struct FileCopy {
   std::string uri;  // relative to the output folder, percent-encoded
 };
 
+// Buffer 0 of the output as the pieces it is made of, in order: spans into the source's buffers
+// (which outlive the writing) and into bytes the pieces own (new views, meshopt streams), written
+// to the file one after the other. The buffer is never copied into one block, which would hold
+// a second copy of everything the file stores.
+class Pieces {
+ public:
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  // Bytes that stay alive while the plan is used.
+  void append(std::span<const std::uint8_t> bytes) {
+    if (bytes.empty()) return;
+    parts_.push_back(bytes);
+    size_ += bytes.size();
+  }
+  // Takes `bytes` over and returns them, to append (a vector's data stays where it is when the
+  // vector is moved).
+  std::span<const std::uint8_t> keep(std::vector<std::uint8_t> bytes) {
+    owned_.push_back(std::move(bytes));
+    return owned_.back();
+  }
+  // Zeros until size() % 4 == mod.
+  void pad_to(std::size_t mod) {
+    static constexpr std::uint8_t kZeros[4] = {0, 0, 0, 0};
+    append({kZeros, (mod + 4 - size_ % 4) % 4});
+  }
+  std::span<const std::span<const std::uint8_t>> parts() const { return parts_; }
+  std::vector<std::uint8_t> joined() const {
+    std::vector<std::uint8_t> out;
+    out.reserve(size_);
+    for (std::span<const std::uint8_t> p : parts_) out.insert(out.end(), p.begin(), p.end());
+    return out;
+  }
+
+ private:
+  std::vector<std::span<const std::uint8_t>> parts_;
+  std::vector<std::vector<std::uint8_t>> owned_;
+  std::size_t size_ = 0;
+};
+
 struct Plan {
   json j;
-  std::vector<std::uint8_t> bin;  // buffer 0 of the output
-  std::vector<FileCopy> copies;   // external files to place beside a .gltf
+  Pieces bin;                    // buffer 0 of the output
+  std::vector<FileCopy> copies;  // external files to place beside a .gltf
 };
 
 // A bufferView the writer creates. With meshopt_stride > 0 it is stored EXT_meshopt_compression
@@ -143,10 +182,6 @@ struct Builder {
   void put_compressed(Packing& pk, json& v, std::span<const std::uint8_t> compressed);
 
   void put_plain(Packing& pk, std::span<const std::uint8_t> bytes);
-
-  // The output buffer is reserved once at its largest size (untouched pages of a large
-  // allocation cost no memory), so it is not copied as it grows.
-  void reserve_bin();
 
   // Safe mode: buffer 0 and every old view stay where they are.
   void keep_old_views(Packing& pk);

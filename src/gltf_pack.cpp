@@ -18,13 +18,13 @@ using detail::is_data_uri;
 using detail::uri_decode;
 
 void Builder::put_compressed(Packing& pk, json& v, std::span<const std::uint8_t> compressed) {
-  std::vector<std::uint8_t>& bin = plan.bin;
-  while (bin.size() % 4) bin.push_back(0);
+  Pieces& bin = plan.bin;
+  bin.pad_to(0);
   json& e = v["extensions"][detail::kMeshoptExtension];
   e["buffer"] = 0;
   e["byteOffset"] = bin.size();
   e["byteLength"] = compressed.size();
-  bin.insert(bin.end(), compressed.begin(), compressed.end());
+  bin.append(compressed);
   // The parent range in the fallback buffer keeps its offset's remainder mod 4.
   const std::size_t mod = v.value("byteOffset", std::size_t(0)) % 4;
   while (pk.fallback_length % 4 != mod) ++pk.fallback_length;
@@ -35,21 +35,12 @@ void Builder::put_compressed(Packing& pk, json& v, std::span<const std::uint8_t>
 }
 
 void Builder::put_plain(Packing& pk, std::span<const std::uint8_t> bytes) {
-  std::vector<std::uint8_t>& bin = plan.bin;
-  while (bin.size() % 4) bin.push_back(0);
+  Pieces& bin = plan.bin;
+  bin.pad_to(0);
   json v = {{"buffer", 0}, {"byteLength", bytes.size()}};
   if (!bin.empty()) v["byteOffset"] = bin.size();
-  bin.insert(bin.end(), bytes.begin(), bytes.end());
+  bin.append(bytes);
   pk.views.push_back(std::move(v));
-}
-
-void Builder::reserve_bin() {
-  std::size_t most = 0;
-  for (const NewView& nv : new_views) most += nv.bytes.size() + 3;
-  if (safe && !src.model.buffers.empty()) most += src.model.buffers[0].data.size();
-  for (const auto& b : src.model.buffers)
-    if (!safe) most += b.data.size() + 3 * old_view_count;
-  plan.bin.reserve(most);
 }
 
 void Builder::keep_old_views(Packing& pk) {
@@ -59,7 +50,7 @@ void Builder::keep_old_views(Packing& pk) {
       internal(
           "buffer 0 is an EXT_meshopt_compression fallback without data, and an "
           "extension this writer does not know keeps every buffer in place");
-    plan.bin.assign(src.model.buffers[0].data.begin(), src.model.buffers[0].data.end());
+    plan.bin.append(src.model.buffers[0].data);
   }
   for (std::size_t i = 0; i < old_view_count; ++i) {
     pk.views.push_back(old_views[i]);
@@ -87,7 +78,7 @@ void Builder::copy_old_views(Packing& pk) {
   std::vector<std::size_t> lengths;
   for (const json& b : source_array("buffers"))
     lengths.push_back(b.value("byteLength", std::size_t(0)));
-  std::vector<std::uint8_t>& bin = plan.bin;
+  Pieces& bin = plan.bin;
   for (std::size_t i = 0; i < old_view_count; ++i) {
     if (view_map[i] < 0) continue;
     json v = old_views[i];
@@ -103,25 +94,25 @@ void Builder::copy_old_views(Packing& pk) {
     }
     // Keep the offset's remainder mod 4: accessor alignment inside the view stays valid.
     const std::size_t mod = v.value("byteOffset", std::size_t(0)) % 4;
-    while (bin.size() % 4 != mod) bin.push_back(0);
+    bin.pad_to(mod);
     v["buffer"] = 0;
     if (bin.size() == 0)
       v.erase("byteOffset");
     else
       v["byteOffset"] = bin.size();
-    bin.insert(bin.end(), bytes.begin(), bytes.end());
+    bin.append(bytes);
     pk.views.push_back(std::move(v));
   }
 }
 
 void Builder::put_new_views(Packing& pk) {
+  Pieces& bin = plan.bin;
   for (NewView& nv : new_views) {
-    const std::vector<std::uint8_t>& bytes = nv.bytes;
     if (nv.meshopt_stride == 0) {
-      put_plain(pk, bytes);
-      std::vector<std::uint8_t>().swap(nv.bytes);
+      put_plain(pk, bin.keep(std::move(nv.bytes)));  // the plan owns them now
       continue;
     }
+    const std::vector<std::uint8_t>& bytes = nv.bytes;
     std::vector<std::uint8_t> compressed;
     try {
       compressed = detail::meshopt_encode_attributes(bytes, nv.meshopt_stride);
@@ -129,7 +120,7 @@ void Builder::put_new_views(Packing& pk) {
       internal(e.what());
     }
     if (compressed.size() >= bytes.size()) {
-      put_plain(pk, detail::meshopt_unfiltered(bytes, nv.meshopt_stride, nv.filter));
+      put_plain(pk, bin.keep(detail::meshopt_unfiltered(bytes, nv.meshopt_stride, nv.filter)));
       continue;
     }
     json e = {{"buffer", 0},
@@ -140,15 +131,15 @@ void Builder::put_new_views(Packing& pk) {
     if (nv.filter != detail::MeshoptFilter::None) e["filter"] = detail::to_string(nv.filter);
     json v = {{"buffer", pk.fallback_index}, {"byteLength", bytes.size()}};
     v["extensions"][detail::kMeshoptExtension] = std::move(e);
-    put_compressed(pk, v, compressed);
+    put_compressed(pk, v, bin.keep(std::move(compressed)));
     pk.views.push_back(std::move(v));
-    std::vector<std::uint8_t>().swap(nv.bytes);  // in the buffer now
+    std::vector<std::uint8_t>().swap(nv.bytes);  // in the buffer now, compressed
   }
 }
 
 json Builder::output_buffers(const Packing& pk) {
   const json& old_buffers = source_array("buffers");
-  const std::vector<std::uint8_t>& bin = plan.bin;
+  const Pieces& bin = plan.bin;
   json buffers = json::array();
   if (!bin.empty()) {
     json b0 = old_buffers.empty() ? json::object() : old_buffers[0];
@@ -191,7 +182,6 @@ void Builder::pack() {
   json& j = plan.j;
   Packing pk;
   pk.fallback_index = safe ? std::max<std::size_t>(source_array("buffers").size(), 1) : 1;
-  reserve_bin();
   if (safe)
     keep_old_views(pk);
   else

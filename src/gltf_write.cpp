@@ -459,7 +459,7 @@ std::string lower_extension(const fs::path& p) {
 std::vector<std::uint8_t> write_glb_to_memory(const Document& doc, const WriteOptions& options) {
   Plan plan = make_plan(doc, Target::Glb, "(memory)", options);
   try {
-    return detail::make_glb(dump(plan.j, -1, "(memory)"), plan.bin, !plan.bin.empty());
+    return detail::make_glb(dump(plan.j, -1, "(memory)"), plan.bin.joined(), !plan.bin.empty());
   } catch (const detail::GlbError& e) {
     throw OutputError(std::string("(memory): ") + e.what());
   }
@@ -480,7 +480,7 @@ void write(const Document& doc, const fs::path& out, const WriteOptions& options
   tx.out_name = name;
   if (ext == ".glb") {
     Plan plan = make_plan(doc, Target::Glb, name, options);
-    // Header and JSON, the buffer as it is, its padding: the buffer is not copied again.
+    // Header and JSON, the buffer's pieces as they are, its padding: never one more copy.
     detail::GlbFrame frame;
     try {
       frame = detail::glb_frame(dump(plan.j, -1, name), plan.bin.size(), !plan.bin.empty());
@@ -488,8 +488,9 @@ void write(const Document& doc, const fs::path& out, const WriteOptions& options
       throw OutputError(name + ": " + e.what());
     }
     const std::uint8_t zeros[4] = {0, 0, 0, 0};
-    const std::span<const std::uint8_t> pieces[3] = {
-        frame.head, plan.bin, {zeros, frame.tail_zeros}};
+    std::vector<std::span<const std::uint8_t>> pieces = {frame.head};
+    pieces.insert(pieces.end(), plan.bin.parts().begin(), plan.bin.parts().end());
+    pieces.push_back({zeros, frame.tail_zeros});
     // Files the GLB could not embed (images of unknown type) go beside it.
     for (const FileCopy& c : plan.copies) {
       const fs::path to = dir / uri_decode(c.uri);
@@ -524,7 +525,7 @@ void write(const Document& doc, const fs::path& out, const WriteOptions& options
     fs::create_directories(to.parent_path(), ec);
     tx.add(to, read_file(c.from, name));
   }
-  if (!plan.bin.empty()) tx.add(bin_path, plan.bin);
+  if (!plan.bin.empty()) tx.add(bin_path, plan.bin.parts());
   const std::string text = dump(plan.j, 2, name);
   tx.add(out, std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(text.data()),
                                             text.size()));
