@@ -89,8 +89,9 @@ struct Loader {
   void parse_json(std::span<const std::uint8_t> bytes, bool glb, std::string_view& text,
                   std::optional<std::span<const std::uint8_t>>& bin);
   // tinygltf's model (buffers, accessors, animations); images are never decoded.
-  void run_tinygltf(std::string_view text, std::optional<std::span<const std::uint8_t>> bin,
-                    bool glb, const std::filesystem::path& base);
+  void run_tinygltf(std::span<const std::uint8_t> file, std::string_view text,
+                    std::optional<std::span<const std::uint8_t>> bin, bool glb,
+                    const std::filesystem::path& base);
   // What tinygltf loaded: every buffer as long as it says, the animation cost bounded, the
   // external images present.
   void check_loaded(std::size_t file_size, const std::filesystem::path& base);

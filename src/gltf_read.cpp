@@ -85,6 +85,20 @@ std::string first_line(const std::string& s) {
 
 // ---- the loader ---------------------------------------------------------------------------
 
+// Whether `file` is exactly make_glb(json, bin, with_bin), as most writers write a GLB: then
+// tinygltf can read the file itself instead of a copy.
+bool is_canonical_glb(std::span<const std::uint8_t> file, std::string_view json,
+                      std::span<const std::uint8_t> bin, bool with_bin) {
+  const detail::GlbFrame frame = detail::glb_frame(json, bin.size(), with_bin);
+  const std::size_t total = frame.head.size() + (with_bin ? bin.size() + frame.tail_zeros : 0);
+  if (file.size() != total || !std::equal(frame.head.begin(), frame.head.end(), file.begin()))
+    return false;
+  if (!with_bin) return true;
+  if (bin.data() != file.data() + frame.head.size()) return false;
+  return std::all_of(file.end() - std::ptrdiff_t(frame.tail_zeros), file.end(),
+                     [](std::uint8_t b) { return b == 0; });
+}
+
 }  // namespace
 
 }  // namespace rotclean
@@ -244,14 +258,16 @@ void Loader::parse_json(std::span<const std::uint8_t> bytes, bool glb, std::stri
   });
 }
 
-void Loader::run_tinygltf(std::string_view text, std::optional<std::span<const std::uint8_t>> bin,
-                          bool glb, const fs::path& base) {
+void Loader::run_tinygltf(std::span<const std::uint8_t> file, std::string_view text,
+                          std::optional<std::span<const std::uint8_t>> bin, bool glb,
+                          const fs::path& base) {
   // tinygltf 2.7 refuses primitive indices without a bufferView, which is exactly what
   // KHR_draco_mesh_compression primitives have: hide those from it (the writer uses the
   // original JSON anyway).
   // EXT_meshopt_compression fallback buffers may hold no data: hidden too.
   std::string sanitized;
-  if (sanitize_for_tinygltf(sanitized, glb)) text = sanitized;
+  const bool was_sanitized = sanitize_for_tinygltf(sanitized, glb);
+  if (was_sanitized) text = sanitized;
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&keep_image, nullptr);
   FsContext ctx;
@@ -262,11 +278,17 @@ void Loader::run_tinygltf(std::string_view text, std::optional<std::span<const s
   bool ok = false;
   try {
     if (glb) {
-      // tinygltf re-checks the container; hand it the canonical form of what we validated.
-      std::vector<std::uint8_t> canonical = detail::make_glb(
-          text, bin ? *bin : std::span<const std::uint8_t>{}, bin && !bin->empty());
-      ok = loader.LoadBinaryFromMemory(&src.model, &err, &warn, canonical.data(),
-                                       static_cast<unsigned>(canonical.size()), ctx.base);
+      // tinygltf re-checks the container; hand it the canonical form of what we validated (the
+      // file itself when it is in that form already, as most writers write it: no copy).
+      const std::span<const std::uint8_t> data = bin ? *bin : std::span<const std::uint8_t>{};
+      std::vector<std::uint8_t> canonical;
+      std::span<const std::uint8_t> glb_bytes = file;
+      if (was_sanitized || !is_canonical_glb(file, text, data, bin && !data.empty())) {
+        canonical = detail::make_glb(text, data, bin && !data.empty());
+        glb_bytes = canonical;
+      }
+      ok = loader.LoadBinaryFromMemory(&src.model, &err, &warn, glb_bytes.data(),
+                                       static_cast<unsigned>(glb_bytes.size()), ctx.base);
     } else {
       ok = loader.LoadASCIIFromString(&src.model, &err, &warn, text.data(),
                                       static_cast<unsigned>(text.size()), ctx.base);
@@ -310,7 +332,7 @@ void Loader::parse(std::span<const std::uint8_t> bytes, bool glb) {
   parse_json(bytes, glb, text, bin);
   std::error_code ec;
   const fs::path base = fs::absolute(src.base_dir.empty() ? fs::path(".") : src.base_dir, ec);
-  run_tinygltf(text, bin, glb, base);
+  run_tinygltf(bytes, text, bin, glb, base);
   check_loaded(bytes.size(), base);
 }
 
@@ -371,8 +393,11 @@ namespace {
 
 using detail::gltf_read::Loader;
 
+// `release`: the caller's copy of the file's bytes, freed once tinygltf holds what it needs
+// (the tracks are read from tinygltf's buffers), so the file is not held twice while they are.
 Document load_impl(std::span<const std::uint8_t> bytes, const std::string& name,
-                   const fs::path& base_dir, const LoadOptions& options) {
+                   const fs::path& base_dir, const LoadOptions& options,
+                   std::vector<std::uint8_t>* release = nullptr) {
   Document doc;
   auto src = std::make_shared<SourceFile>();
   src->name = name;
@@ -382,6 +407,7 @@ Document load_impl(std::span<const std::uint8_t> bytes, const std::string& name,
   Loader loader{name, options, *src, doc, {}, {}, {}};
   try {
     loader.parse(bytes, src->glb);
+    if (release) std::vector<std::uint8_t>().swap(*release);
     loader.load_nodes();
     loader.load_animations();
   } catch (const nlohmann::json::exception& e) {
@@ -409,7 +435,7 @@ Document load(const fs::path& path, const LoadOptions& options) {
   std::string err;
   if (!read_whole_file(&bytes, &err, name, nullptr))
     throw InputError(name + ": cannot read the file" + (err.empty() ? "" : " (" + err + ")"));
-  Document doc = load_impl(bytes, name, path.parent_path(), options);
+  Document doc = load_impl(bytes, name, path.parent_path(), options, &bytes);
   doc.path = path;
   return doc;
 }
