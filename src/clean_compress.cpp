@@ -351,8 +351,12 @@ int rescue_floats(const Skeleton& skeleton, const BudgetOptions& bo,
       // Within kTarget it is kept and loosened; between kTarget and the bound, the final check's
       // own grid decides, and it is kept as it is.
       const bool holds = ratio <= kTarget;
-      if (holds || (ratio <= 1.0 && ++evaluations &&
-                    within(object_mm(comp.measure(trial, kFinalGridHz)), bound, 1.0))) {
+      bool final_holds = false;
+      if (!holds && ratio <= 1.0) {
+        ++evaluations;
+        final_holds = within(object_mm(comp.measure(trial, kFinalGridHz)), bound, 1.0);
+      }
+      if (holds || final_holds) {
         pass.tols = std::move(tols);
         pass.cands = std::move(trial);
         for (const Rescue* r : set) done.insert(r->track);
