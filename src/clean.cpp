@@ -282,9 +282,17 @@ void clean_channel(CleanRun& run, AnimationRun& a, std::size_t ri, RotationChann
   a.ar.channels.push_back(std::move(cr));
 }
 
-// Stage 2: the compression stage (clean_compress.hpp) over the animation's cleaned tracks.
+// Stage 2: the compression stage (clean_compress.hpp) over the animation's cleaned tracks. Its
+// final check samples the whole animation at 1 kHz; an animation longer than that grid can hold
+// (uniform_grid's 1e8 samples: 27.8 hours) cannot be checked, so its file is refused.
 void compress_stage(CleanRun& run, AnimationRun& a, Animation& anim) {
   if (!run.compress || anim.rotations.empty()) return;
+  const double span = double(anim.end) - double(anim.start);
+  if (!(span * detail::final_grid_hz(anim) <= 1e8))
+    throw InputError(run.doc.path.string() + ": animation " + std::to_string(a.index) + " spans " +
+                     std::to_string(span) +
+                     " s; the full-pose check samples it at 1 kHz and covers at most 1e8 "
+                     "samples (27.8 hours), so it cannot be compressed within a bound");
   std::vector<RotationTrack> cleaned;
   for (const RotationChannel& rc : anim.rotations) cleaned.push_back(rc.track);
   detail::AnimationOutcome outcome = detail::compress_animation(

@@ -423,6 +423,24 @@ TEST(Clean, ConstantTracksKeepOneKeyWhileTheDurationStays) {
   }
 }
 
+// The final check samples every compressed animation at 1 kHz; a key time a day away (a broken
+// exporter, a fuzzed file) is an input error naming the file and the span, not an unexpected
+// exception from the grid.
+TEST(Clean, AnimationTooLongForTheFinalCheckIsAnInputError) {
+  Document doc = doc_with(track(Interpolation::Linear, {0.0f, 1e9f}, {about_z(0), about_z(30)}));
+  try {
+    clean_document(doc, CleanOptions{});
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("synthetic.glb"), std::string::npos) << what;
+    EXPECT_NE(what.find("spans"), std::string::npos) << what;
+  }
+  Document lossless =
+      doc_with(track(Interpolation::Linear, {0.0f, 1e9f}, {about_z(0), about_z(30)}));
+  EXPECT_NO_THROW(clean_document(lossless, exact()));  // nothing to bound: no 1 kHz check
+}
+
 TEST(Clean, BadOptionsAreUsageErrors) {
   Document doc = doc_with(track(Interpolation::Linear, {0.0f, 1.0f}, {about_z(0), about_z(9)}));
   CleanOptions options = exact();
