@@ -219,13 +219,13 @@ int promote(const Compressor& comp, const std::vector<double>& bound, Pass& pass
   const std::size_t tracks = comp.cleaned.size();
   std::vector<Candidate> looser(tracks);
   std::vector<std::size_t> saving(tracks, 0);
-  auto bytes = [](const Candidate& c) { return candidate_bytes(c); };
   const std::size_t total = stored_bytes(pass.cands);
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
     if (c.tolerance_rad <= 0.0 || c.dropped) return;
     looser[i] = comp.compress_one(i, 2.0 * c.tolerance_rad);
-    if (bytes(looser[i]) < bytes(c)) saving[i] = bytes(c) - bytes(looser[i]);
+    if (candidate_bytes(looser[i]) < candidate_bytes(c))
+      saving[i] = candidate_bytes(c) - candidate_bytes(looser[i]);
     if (saving[i] == 0 || 50 * saving[i] < total) looser[i] = Candidate{};  // not tried: free it
   });
   std::vector<std::size_t> order;
@@ -277,7 +277,6 @@ std::vector<Rescue> find_rescues(const Compressor& comp, const Pass& pass,
                                  const std::vector<double>& bound) {
   const std::size_t tracks = comp.cleaned.size();
   std::vector<Rescue> found(tracks);
-  auto bytes = [](const Candidate& c) { return candidate_bytes(c); };
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
     if (c.encoding != Encoding::Float || c.tolerance_rad <= 0.0 || c.dropped || c.constant) return;
@@ -287,8 +286,8 @@ std::vector<Rescue> find_rescues(const Compressor& comp, const Pass& pass,
       const double tol = c.tolerance_rad * std::pow(2.0, 0.5 * k);
       if (tol > std::sqrt(2.0) * limit) return;  // the step before it failed
       Candidate l = comp.compress_one(i, tol);
-      if (l.encoding == Encoding::Float || bytes(l) >= bytes(c)) continue;
-      const std::size_t saving = bytes(c) - bytes(l);
+      if (l.encoding == Encoding::Float || candidate_bytes(l) >= candidate_bytes(c)) continue;
+      const std::size_t saving = candidate_bytes(c) - candidate_bytes(l);
       found[i] = Rescue{i, std::move(l), saving};
       return;
     }

@@ -58,8 +58,7 @@ bool quantize_cubic(const RotationTrack& src, Encoding enc, RotationTrack& out) 
 double cubic_error(const RotationTrack& src, const RotationTrack& cand) {
   double worst = 0.0;
   auto at = [&](float t) {
-    worst = std::max(worst, angle_deg(sample(src, t, Blend::Slerp), sample(cand, t, Blend::Slerp)) *
-                                (std::acos(-1.0) / 180.0));
+    worst = std::max(worst, angle_rad(sample(src, t, Blend::Slerp), sample(cand, t, Blend::Slerp)));
   };
   for (std::size_t k = 0; k < src.times.size(); ++k) {
     at(src.times[k]);

@@ -27,10 +27,6 @@ namespace {
 
 constexpr double kMinDot = 1e-5;  // a decoded pair's |dot| a float player cannot misread
 
-double angle_rad(const glm::quat& a, const glm::quat& b) {
-  return angle_deg(a, b) * (std::acos(-1.0) / 180.0);
-}
-
 // Largest error between a STEP source and a STEP candidate (both hold each key until the next):
 // at every source key, the candidate's value there, as an angle plus what a player that applies
 // the decoded key as it is adds (playback.hpp).
@@ -218,6 +214,10 @@ void keep_duration_and_channels(const Animation& anim, std::vector<Candidate>& c
 }
 
 }  // namespace
+
+double angle_rad(const glm::quat& a, const glm::quat& b) {
+  return angle_deg(a, b) * (std::acos(-1.0) / 180.0);
+}
 
 bool compressible(const RotationTrack& t) { return !t.times.empty(); }
 

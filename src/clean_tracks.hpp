@@ -29,6 +29,9 @@ struct Candidate {
   const RotationTrack& played() const { return decoded ? *decoded : write; }
 };
 
+// The angle between two rotations in radians (quat.hpp's angle_deg).
+double angle_rad(const glm::quat& a, const glm::quat& b);
+
 // Whether compression may rewrite the track (any interpolation, with keys).
 bool compressible(const RotationTrack& t);
 
