@@ -17,7 +17,8 @@ build="$root/build-fuzz"
 jobs=${FUZZ_JOBS:-2}
 
 cmake -S "$root" -B "$build" -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROTCLEAN_FUZZ=ON -DROTCLEAN_TESTS=OFF -DROTCLEAN_BENCH=OFF \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DROTCLEAN_FUZZ=ON -DROTCLEAN_TESTS=OFF -DROTCLEAN_BENCH=OFF \
   > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
 cmake --build "$build" --target rotclean_fuzz -j"$jobs" > "$build.build.log" 2>&1 \
   || { tail -n 60 "$build.build.log"; exit 1; }

@@ -12,7 +12,10 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 build="$root/build-asan"
 jobs=${SANITIZE_JOBS:-2}
 
+# -O1 -g1: the usual optimization for ASan (half the compile time of -O2 -g on this code, and
+# the line tables the reports need); the build is the longest step of CI.
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROTCLEAN_SANITIZE=ON \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DROTCLEAN_BENCH=OFF > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
 cmake --build "$build" -j"$jobs" > "$build.build.log" 2>&1 || { tail -n 60 "$build.build.log"; exit 1; }
 
