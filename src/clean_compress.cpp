@@ -23,6 +23,7 @@
 #include "rotclean/budget.hpp"
 #include "rotclean/metric.hpp"
 #include "rotclean/quantize.hpp"
+#include "source_curve.hpp"
 
 namespace rotclean::detail {
 
@@ -42,6 +43,7 @@ constexpr double kRescueSlack = 2.0;
 constexpr double kRescueGain = 0.98;  // a tighter f must cut the worst ratio by 2 % to go on
 constexpr int kRescueRounds = 4;
 constexpr double kRescueSafety = 0.93;  // tighten to 93 % of a bound, under kTarget
+constexpr std::size_t kCurveCacheBytes = std::size_t{64} << 20;
 // The metric the budget mark was measured with: 2 plays decoded keys as three.js does (length
 // errors count). Files marked under an older metric are compressed again, not kept.
 constexpr int kMetricVersion = 2;
@@ -372,6 +374,20 @@ int rescue_floats(const Skeleton& skeleton, const BudgetOptions& bo,
   return evaluations;
 }
 
+// One memo per track. The tracks' source curves stay in them between tolerances while all of
+// them together hold at most kCurveCacheBytes (a long clip builds them again at every call:
+// about 200 bytes a key).
+std::vector<CompressMemo> make_memos(std::span<const RotationTrack> cleaned,
+                                     const CleanOptions& options) {
+  std::vector<CompressMemo> memos(cleaned.size());
+  const int sub = std::max(4, options.measure_subdivisions);
+  std::size_t bytes = 0;
+  for (const RotationTrack& t : cleaned)
+    if (t.interpolation == Interpolation::Linear) bytes += source_curve_bytes(t.times.size(), sub);
+  for (CompressMemo& m : memos) m.keep_curve = bytes <= kCurveCacheBytes;
+  return memos;
+}
+
 }  // namespace
 
 double final_grid_hz(const Animation&) { return kFinalGridHz; }
@@ -432,7 +448,7 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
       bo.animated[static_cast<std::size_t>(node)] = true;
   }
   const std::vector<double> bound = node_bounds_mm(n, options.max_error_mm, node_error_mm);
-  std::vector<CompressMemo> memos(cleaned.size());
+  std::vector<CompressMemo> memos = make_memos(cleaned, options);
   std::vector<Compressor::Measured> measured;
   const Compressor comp{skeleton, anim, cleaned, reference, stored, options, memos, &measured};
 

@@ -10,6 +10,7 @@
 #include "rotclean/compress_memo.hpp"
 #include "rotclean/playback.hpp"
 #include "rotclean/quantize.hpp"
+#include "source_curve.hpp"
 
 namespace rotclean {
 namespace {
@@ -19,6 +20,12 @@ struct Track {
   std::span<const glm::quat> values;
   const CompressOptions& options;
   CompressMemo* memo;  // null: no memo
+  const detail::SourceCurve& curve;
+
+  // What `times`, `values` played as the player measure against the source.
+  double played_error(std::span<const float> t, std::span<const glm::quat> v) const {
+    return detail::max_angle_error(curve, times, values, t, v, options.reduce.player);
+  }
 };
 
 // Every key, sign-continuous (--no-reduce).
@@ -35,8 +42,7 @@ ReduceResult every_key(const Track& t) {
 // tolerance).
 double plain_float_error(const Track& t, const ReduceResult& r) {
   if (t.memo && t.memo->plain_float_error >= 0.0) return t.memo->plain_float_error;
-  const double e = max_angle_error(t.times, t.values, r.times, r.values, t.options.reduce.player,
-                                   t.options.reduce.subdivisions);
+  const double e = t.played_error(r.times, r.values);
   if (t.memo) t.memo->plain_float_error = e;
   return e;
 }
@@ -58,9 +64,7 @@ ReduceResult reduced(const Track& t, double tol, bool measure, std::size_t max_k
     ReduceResult r = m->every_key_with_midpoints ? *m->every_key_with_midpoints
                                                  : keep_every_key(t.times, t.values);
     r.inserted = m->every_key_inserted;
-    if (measure && m->every_key_error < 0.0)
-      m->every_key_error = max_angle_error(t.times, t.values, r.times, r.values,
-                                           t.options.reduce.player, t.options.reduce.subdivisions);
+    if (measure && m->every_key_error < 0.0) m->every_key_error = t.played_error(r.times, r.values);
     r.max_angle_rad = measure ? m->every_key_error : 0.0;
     return r;
   }
@@ -68,7 +72,7 @@ ReduceResult reduced(const Track& t, double tol, bool measure, std::size_t max_k
   ro.tolerance_rad = tol;
   ro.measure = measure;
   ro.max_keys = max_keys;
-  ReduceResult r = reduce(t.times, t.values, ro);
+  ReduceResult r = detail::reduce(t.curve, t.times, t.values, ro);
   if (m) m->needs.emplace_back(tol, r.gave_up ? max_keys + 1 : r.times.size());
   if (r.gave_up) return r;
   const std::size_t n = std::min(t.times.size(), t.values.size());
@@ -105,8 +109,7 @@ void search_once(const Track& t, std::span<const float> times, std::span<const g
     s.fails_below = std::max(s.fails_below, failed);
     return;
   }
-  s.played_error = max_angle_error(t.times, t.values, times, q->decoded, t.options.reduce.player,
-                                   t.options.reduce.subdivisions);
+  s.played_error = t.played_error(times, q->decoded);
   s.length_error = max_length_distortion(q->decoded);
   s.max_angle_rad = q->max_angle_rad;
   s.codes = std::move(q->codes);
@@ -137,8 +140,7 @@ bool quantize_fresh(const Track& t, const ReduceResult& r, Encoding enc, double 
   std::optional<QuantizedTrack> q =
       detail::quantize_search(r.values, enc, qo, failed, known ? &*known : nullptr);
   if (!q) return false;
-  c.max_angle_rad = max_angle_error(t.times, t.values, r.times, q->decoded, t.options.reduce.player,
-                                    t.options.reduce.subdivisions);
+  c.max_angle_rad = t.played_error(r.times, q->decoded);
   distortion = max_length_distortion(q->decoded);
   if (!(c.max_angle_rad + distortion <= budget)) return false;
   c.values = std::move(q->decoded);
@@ -207,13 +209,34 @@ bool quantize_within(const Track& t, Encoding enc, double budget, std::size_t ma
   return once(distortion);
 }
 
+// The track's source curve: the memo's when it keeps one (built on first use), else one for
+// this call. Every reduction and measurement of the call shares it.
+const detail::SourceCurve& source_curve(std::span<const float> times,
+                                        std::span<const glm::quat> values,
+                                        const CompressOptions& options,
+                                        std::optional<detail::SourceCurve>& scratch) {
+  const double min_dot = options.reduce.min_dot;
+  const int sub = std::max(0, options.reduce.subdivisions);
+  CompressMemo* memo = options.memo;
+  if (memo && memo->curve && memo->curve->min_dot == min_dot && memo->curve->subdivisions == sub)
+    return *memo->curve;
+  detail::SourceCurve c = detail::source_curve(times, values, min_dot, sub);
+  if (memo && memo->keep_curve) {
+    memo->curve = std::make_shared<const detail::SourceCurve>(std::move(c));
+    return *memo->curve;
+  }
+  scratch = std::move(c);
+  return *scratch;
+}
+
 }  // namespace
 
 CompressedTrack compress_track(std::span<const float> times, std::span<const glm::quat> values,
                                const CompressOptions& options) {
   const double budget = options.reduce.tolerance_rad;
   CompressMemo* memo = options.reduce.check ? nullptr : options.memo;
-  const Track t{times, values, options, memo};
+  std::optional<detail::SourceCurve> scratch;
+  const Track t{times, values, options, memo, source_curve(times, values, options, scratch)};
   std::optional<CompressedTrack> best;
   for (Encoding enc : encodings_to_try(options.mode)) {
     // A forced mode stops at the first encoding that fits; Auto compares them all.

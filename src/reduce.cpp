@@ -6,12 +6,19 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <functional>
 
 #include "reduce_math.hpp"
+#include "source_curve.hpp"
 
 namespace rotclean {
 
 using namespace reduce_detail;
+using detail::augment;
+using detail::Augmented;
+using detail::Grid;
+using detail::make_grid;
+using detail::SourceCurve;
 
 double displacement_for_angle(double angle_rad, double lever) {
   return 2.0 * lever * std::sin(0.5 * std::min(std::abs(angle_rad), kPi));
@@ -24,29 +31,23 @@ double angle_for_displacement(double displacement, double lever) {
   return 2.0 * std::asin(std::max(0.0, chord));
 }
 
-namespace {
-
-// The source curve sampled on the dense grid: every key plus `sub` points between keys.
-struct Grid {
-  int per_key = 1;            // grid points per source interval (sub + 1)
-  std::vector<double> t;      // grid times
-  std::vector<glm::dquat> q;  // source curve (short-arc slerp), unit
-  std::size_t key(std::size_t k) const { return k * static_cast<std::size_t>(per_key); }
-};
-
-Grid make_grid(std::span<const double> times, std::span<const glm::dquat> keys, int sub) {
+Grid detail::make_grid(std::span<const double> times, std::span<const glm::dquat> keys, int sub) {
   Grid g;
   g.per_key = sub + 1;
   const std::size_t n = keys.size();
   const std::size_t size = n == 0 ? 0 : (n - 1) * static_cast<std::size_t>(g.per_key) + 1;
   g.t.reserve(size);
   g.q.reserve(size);
+  // Each point is computed as max_angle_error's playback of the source computes it (the time
+  // first, then its weight within the interval), so measuring against the grid gives exactly
+  // what sampling the source there gives: every key played against itself measures 0.
   for (std::size_t k = 0; k + 1 < n; ++k) {
     const Arc arc(keys[k], keys[k + 1]);
+    const double ta = times[k], dt = times[k + 1] - times[k];
     for (int m = 0; m < g.per_key; ++m) {
-      const double u = static_cast<double>(m) / g.per_key;
-      g.t.push_back(times[k] + u * (times[k + 1] - times[k]));
-      g.q.push_back(m == 0 ? keys[k] : arc.slerp(u));
+      const double t = m == 0 ? ta : ta + dt * m / static_cast<double>(g.per_key);
+      g.t.push_back(t);
+      g.q.push_back(k == 0 && m == 0 ? keys[0] : arc.slerp((t - ta) / dt));
     }
   }
   if (n > 0) {
@@ -55,6 +56,45 @@ Grid make_grid(std::span<const double> times, std::span<const glm::dquat> keys, 
   }
   return g;
 }
+
+Augmented detail::augment(std::span<const float> times,
+                          std::span<const std::span<const glm::quat>> tracks, double min_dot) {
+  Augmented out;
+  const std::size_t n = times.size();
+  out.keys.resize(tracks.size());
+  const double max_half = std::acos(std::clamp(min_dot, 0.0, 1.0)) * 0.9;
+  std::vector<glm::dquat> q(tracks.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    int pieces = 1;
+    for (std::size_t c = 0; c < tracks.size(); ++c) {
+      q[c] = normalized(to_d(tracks[c][k]));
+      if (k == 0 || max_half <= 0.0) continue;
+      const Arc arc(out.keys[c].back(), q[c]);
+      if (arc.dot < min_dot)
+        pieces = std::max(pieces, static_cast<int>(std::ceil(arc.theta / max_half)));
+    }
+    if (k > 0 && pieces > 1) {
+      const float ta = times[k - 1], tb = times[k];
+      std::vector<Arc> arcs;
+      for (std::size_t c = 0; c < tracks.size(); ++c) arcs.emplace_back(out.keys[c].back(), q[c]);
+      for (int m = 1; m < pieces; ++m) {
+        const float t = ta + (tb - ta) * static_cast<float>(m) / static_cast<float>(pieces);
+        if (!(t > static_cast<float>(out.times.back()) && t < tb)) continue;
+        const double u = (static_cast<double>(t) - ta) / (static_cast<double>(tb) - ta);
+        out.times.push_back(t);
+        for (std::size_t c = 0; c < tracks.size(); ++c) out.keys[c].push_back(arcs[c].slerp(u));
+        out.source_index.push_back(ReduceResult::npos);
+        ++out.inserted;
+      }
+    }
+    out.times.push_back(times[k]);
+    for (std::size_t c = 0; c < tracks.size(); ++c) out.keys[c].push_back(q[c]);
+    out.source_index.push_back(k);
+  }
+  return out;
+}
+
+namespace {
 
 // An axis-aligned box in R^3 that only shrinks; empty once any axis has lo > hi.
 struct Box {
@@ -182,55 +222,9 @@ struct Checker {
   }
 };
 
-// Source pairs whose |dot| is below min_dot (in any track) get evenly spaced points of their
-// own slerp inserted, at the same times in every track, so no output pair is ambiguous.
-struct Augmented {
-  std::vector<double> times;
-  std::vector<std::vector<glm::dquat>> keys;  // per track
-  std::vector<std::size_t> source_index;
-  std::size_t inserted = 0;
-};
-
-Augmented augment(std::span<const float> times, std::span<const std::span<const glm::quat>> tracks,
-                  double min_dot) {
-  Augmented out;
-  const std::size_t n = times.size();
-  out.keys.resize(tracks.size());
-  const double max_half = std::acos(std::clamp(min_dot, 0.0, 1.0)) * 0.9;
-  std::vector<glm::dquat> q(tracks.size());
-  for (std::size_t k = 0; k < n; ++k) {
-    int pieces = 1;
-    for (std::size_t c = 0; c < tracks.size(); ++c) {
-      q[c] = normalized(to_d(tracks[c][k]));
-      if (k == 0 || max_half <= 0.0) continue;
-      const Arc arc(out.keys[c].back(), q[c]);
-      if (arc.dot < min_dot)
-        pieces = std::max(pieces, static_cast<int>(std::ceil(arc.theta / max_half)));
-    }
-    if (k > 0 && pieces > 1) {
-      const float ta = times[k - 1], tb = times[k];
-      std::vector<Arc> arcs;
-      for (std::size_t c = 0; c < tracks.size(); ++c) arcs.emplace_back(out.keys[c].back(), q[c]);
-      for (int m = 1; m < pieces; ++m) {
-        const float t = ta + (tb - ta) * static_cast<float>(m) / static_cast<float>(pieces);
-        if (!(t > static_cast<float>(out.times.back()) && t < tb)) continue;
-        const double u = (static_cast<double>(t) - ta) / (static_cast<double>(tb) - ta);
-        out.times.push_back(t);
-        for (std::size_t c = 0; c < tracks.size(); ++c) out.keys[c].push_back(arcs[c].slerp(u));
-        out.source_index.push_back(ReduceResult::npos);
-        ++out.inserted;
-      }
-    }
-    out.times.push_back(times[k]);
-    for (std::size_t c = 0; c < tracks.size(); ++c) out.keys[c].push_back(q[c]);
-    out.source_index.push_back(k);
-  }
-  return out;
-}
-
 // One track's data for the search.
 struct TrackSearch {
-  Grid grid;
+  const Grid* grid = nullptr;
   double tolerance = 0.0;
   double cos_half_tol = 1.0;
 };
@@ -250,9 +244,9 @@ std::vector<std::size_t> shortest_path(const Augmented& src, const std::vector<T
   std::vector<Checker> checkers;
   for (std::size_t c = 0; c < tracks.size(); ++c)
     checkers.push_back(
-        Checker{tracks[c].grid, src.times, src.keys[c], options, tracks[c].cos_half_tol});
+        Checker{*tracks[c].grid, src.times, src.keys[c], options, tracks[c].cos_half_tol});
   const std::size_t cap = options.max_segment_keys == 0 ? n : options.max_segment_keys;
-  const std::size_t per = tracks.empty() ? 1 : static_cast<std::size_t>(tracks[0].grid.per_key);
+  const std::size_t per = tracks.empty() ? 1 : static_cast<std::size_t>(tracks[0].grid->per_key);
   std::vector<Feasibility> feasible;
   std::vector<Feasibility::Limits> limits;
   for (const TrackSearch& t : tracks) limits.emplace_back(t.tolerance, options.min_dot);
@@ -271,7 +265,7 @@ std::vector<std::size_t> shortest_path(const Augmented& src, const std::vector<T
     auto feed = [&](std::size_t g0, std::size_t g1) {
       for (std::size_t c = 0; c < tracks.size(); ++c)
         for (std::size_t g = (g0 + per - 1) / per * per; g < g1; g += per)
-          if (!feasible[c].feed(tracks[c].grid.t[g], tracks[c].grid.q[g])) return false;
+          if (!feasible[c].feed(tracks[c].grid->t[g], tracks[c].grid->q[g])) return false;
       return true;
     };
     for (std::size_t j = i + 1; j < n && j - i <= cap; ++j) {
@@ -331,20 +325,44 @@ bool find_constant(const Grid& grid, const ReduceOptions& options, double cos_ha
 
 }  // namespace
 
+SourceCurve detail::source_curve(std::span<const float> times, std::span<const glm::quat> values,
+                                 double min_dot, int subdivisions) {
+  SourceCurve c;
+  c.min_dot = min_dot;
+  c.subdivisions = std::max(0, subdivisions);
+  const std::size_t n = std::min(times.size(), values.size());
+  const std::span<const glm::quat> one[1] = {values.first(n)};
+  c.keys = augment(times.first(n), one, min_dot);
+  c.grid = make_grid(c.keys.times, c.keys.keys[0], c.subdivisions);
+  return c;
+}
+
+std::size_t detail::source_curve_bytes(std::size_t keys, int subdivisions) {
+  const std::size_t points = keys == 0 ? 0 : (keys - 1) * (std::max(0, subdivisions) + 1) + 1;
+  return keys * (sizeof(double) + sizeof(glm::dquat) + sizeof(std::size_t)) +
+         points * (sizeof(double) + sizeof(glm::dquat));
+}
+
 ReduceResult reduce(std::span<const float> times, std::span<const glm::quat> values,
                     const ReduceOptions& options) {
+  const std::size_t n0 = std::min(times.size(), values.size());
+  if (n0 == 0) return {};
+  return detail::reduce(detail::source_curve(times, values, options.min_dot, options.subdivisions),
+                        times, values, options);
+}
+
+ReduceResult detail::reduce(const SourceCurve& curve, std::span<const float> times,
+                            std::span<const glm::quat> values, const ReduceOptions& options) {
   ReduceResult result;
   const std::size_t n0 = std::min(times.size(), values.size());
   if (n0 == 0) return result;
   const auto src_t = times.first(n0);
   const auto src_q = values.first(n0);
-  const std::span<const glm::quat> one[1] = {src_q};
-  const Augmented src = augment(src_t, one, options.min_dot);
+  const Augmented& src = curve.keys;
   result.inserted = src.inserted;
   const std::size_t n = src.times.size();
-  const int sub = std::max(0, options.subdivisions);
   std::vector<TrackSearch> tracks(1);
-  tracks[0].grid = make_grid(src.times, src.keys[0], sub);
+  tracks[0].grid = &curve.grid;
   tracks[0].tolerance = std::max(0.0, options.tolerance_rad);
   tracks[0].cos_half_tol = std::cos(0.5 * std::min(tracks[0].tolerance, kPi));
 
@@ -355,7 +373,7 @@ ReduceResult reduce(std::span<const float> times, std::span<const glm::quat> val
   };
   glm::dquat constant_value = src.keys[0][0];
   if (n == 1 || (options.detect_constant &&
-                 find_constant(tracks[0].grid, options, tracks[0].cos_half_tol, constant_value))) {
+                 find_constant(curve.grid, options, tracks[0].cos_half_tol, constant_value))) {
     result.constant = true;
     emit(0, constant_value, n == 1 ? src.source_index[0] : ReduceResult::npos);
     if (options.keep_duration && n > 1) emit(n - 1, constant_value, ReduceResult::npos);
@@ -371,7 +389,7 @@ ReduceResult reduce(std::span<const float> times, std::span<const glm::quat> val
   make_signs_continuous(result.values);
   if (options.measure)
     result.max_angle_rad =
-        max_angle_error(src_t, src_q, result.times, result.values, options.player, sub);
+        max_angle_error(curve, src_t, src_q, result.times, result.values, options.player);
   return result;
 }
 
@@ -396,8 +414,10 @@ SharedReduceResult reduce_shared(std::span<const float> times,
   result.inserted = src.inserted;
   const int sub = std::max(0, options.subdivisions);
   std::vector<TrackSearch> search(tracks.size());
+  std::vector<Grid> grids;
+  grids.reserve(tracks.size());
   for (std::size_t c = 0; c < tracks.size(); ++c) {
-    search[c].grid = make_grid(src.times, src.keys[c], sub);
+    search[c].grid = &grids.emplace_back(make_grid(src.times, src.keys[c], sub));
     search[c].tolerance =
         std::max(0.0, c < tolerance_rad.size() ? tolerance_rad[c] : options.tolerance_rad);
     search[c].cos_half_tol = std::cos(0.5 * std::min(search[c].tolerance, kPi));
@@ -475,12 +495,68 @@ struct WorstAngle {
 
 }  // namespace
 
+namespace {
+
+bool strictly_increasing(std::span<const float> times) {
+  return std::adjacent_find(times.begin(), times.end(), std::greater_equal<float>()) == times.end();
+}
+
+// Whether every candidate time is a source time (both strictly increasing): then the merged
+// knots are the source's, and the dense grid is the source curve's own.
+bool times_within(std::span<const float> candidate, std::span<const float> source) {
+  std::size_t s = 0;
+  for (float t : candidate) {
+    while (s < source.size() && source[s] < t) ++s;
+    if (s == source.size() || source[s] != t) return false;
+  }
+  return true;
+}
+
+// The candidate played against the curve at its own grid points.
+double grid_error(const Grid& grid, std::span<const float> candidate_times,
+                  std::span<const glm::quat> candidate_values, Player player) {
+  if (player == Player::Both)
+    return std::max(grid_error(grid, candidate_times, candidate_values, Player::Slerp),
+                    grid_error(grid, candidate_times, candidate_values, Player::Nlerp));
+  Playback candidate(candidate_times, candidate_values, player);
+  WorstAngle worst;
+  for (std::size_t g = 0; g < grid.t.size(); ++g) worst.add(grid.q[g], candidate.at(grid.t[g]));
+  return worst.angle();
+}
+
+bool on_curve_grid(std::span<const float> source_times, std::span<const glm::quat> source_values,
+                   std::span<const float> candidate_times,
+                   std::span<const glm::quat> candidate_values) {
+  return source_times.size() == source_values.size() &&
+         candidate_times.size() == candidate_values.size() && strictly_increasing(source_times) &&
+         times_within(candidate_times, source_times);
+}
+
+}  // namespace
+
+double detail::max_angle_error(const SourceCurve& curve, std::span<const float> source_times,
+                               std::span<const glm::quat> source_values,
+                               std::span<const float> candidate_times,
+                               std::span<const glm::quat> candidate_values, Player player) {
+  // With midpoints inserted the curve's grid is not the one max_angle_error samples.
+  if (source_values.empty() || candidate_values.empty() || curve.keys.inserted > 0 ||
+      !on_curve_grid(source_times, source_values, candidate_times, candidate_values))
+    return rotclean::max_angle_error(source_times, source_values, candidate_times, candidate_values,
+                                     player, curve.subdivisions);
+  return grid_error(curve.grid, candidate_times, candidate_values, player);
+}
+
 double max_angle_error(std::span<const float> source_times,
                        std::span<const glm::quat> source_values,
                        std::span<const float> candidate_times,
                        std::span<const glm::quat> candidate_values, Player player,
                        int subdivisions) {
   if (source_values.empty() || candidate_values.empty()) return 0.0;
+  if (on_curve_grid(source_times, source_values, candidate_times, candidate_values)) {
+    // min_dot 0 inserts no midpoint: the curve's grid is exactly the knots' grid below.
+    const SourceCurve curve = detail::source_curve(source_times, source_values, 0.0, subdivisions);
+    return grid_error(curve.grid, candidate_times, candidate_values, player);
+  }
   if (player == Player::Both) {
     return std::max(max_angle_error(source_times, source_values, candidate_times, candidate_values,
                                     Player::Slerp, subdivisions),

@@ -19,6 +19,7 @@
 #pragma once
 #include <algorithm>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -28,7 +29,16 @@
 
 namespace rotclean {
 
+namespace detail {
+struct SourceCurve;  // source_curve.hpp (private)
+}
+
 struct CompressMemo {
+  // The track's source curve (its dense grid), kept between calls when `keep_curve`: it does
+  // not depend on the tolerance. The caller decides, as it costs about 200 bytes a key.
+  bool keep_curve = false;
+  std::shared_ptr<const detail::SourceCurve> curve;
+
   // The largest reduction tolerance seen to keep every key (negative: none yet). The result
   // itself is kept only when it holds half-turn midpoints; otherwise keep_every_key() rebuilds
   // it. Its measured error, when measured.
