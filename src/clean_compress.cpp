@@ -19,6 +19,7 @@
 
 #include "clean_tracks.hpp"
 #include "content_set.hpp"
+#include "measure_subset.hpp"
 #include "parallel.hpp"
 #include "rotclean/budget.hpp"
 #include "rotclean/metric.hpp"
@@ -418,7 +419,8 @@ std::vector<double> node_bounds_mm(std::size_t nodes, double max_error_mm,
 std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animation& anim,
                                           std::span<const RotationTrack* const> reference,
                                           std::span<const RotationTrack* const> candidate,
-                                          MeasureOptions options, Player player) {
+                                          MeasureOptions options, Player player,
+                                          std::span<const char> nodes) {
   options.reference_blend = Blend::Slerp;  // the source as a glTF player plays it
   // The players users have: three.js slerps the keys as decoded and never renormalizes, engines
   // that slerp or nlerp renormalize. Each node keeps the worst of those the player names.
@@ -426,7 +428,7 @@ std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animat
   if (player != Player::Nlerp) plays.push_back({Blend::Slerp, true});
   if (player != Player::Nlerp) plays.push_back({Blend::Slerp, false});
   if (player != Player::Slerp) plays.push_back({Blend::Nlerp, false});
-  return measure_worst(skeleton, anim, reference, candidate, options, plays);
+  return detail::measure_worst(skeleton, anim, reference, candidate, options, plays, nodes);
 }
 
 AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
@@ -449,7 +451,7 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
   }
   const std::vector<double> bound = node_bounds_mm(n, options.max_error_mm, node_error_mm);
   std::vector<CompressMemo> memos = make_memos(cleaned, options);
-  std::vector<Compressor::Measured> measured;
+  Compressor::MeasureMemo measured;
   const Compressor comp{skeleton, anim, cleaned, reference, stored, options, memos, &measured};
 
   // The equal split first; then, if some tracks store no fewer bytes with a quarter of their

@@ -70,10 +70,12 @@ std::vector<double> node_bounds_mm(std::size_t nodes, double max_error_mm,
 
 // Measures `candidate` against `reference` for the player(s) asked, per node the worst of them:
 // Slerp is three.js (keys as decoded, never renormalized) and slerp players that renormalize,
-// Nlerp players that nlerp and renormalize, Both all three.
+// Nlerp players that nlerp and renormalize, Both all three. `nodes`: only the nodes marked
+// (empty: all), see measure_subset.hpp.
 std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animation& anim,
                                           std::span<const RotationTrack* const> reference,
                                           std::span<const RotationTrack* const> candidate,
-                                          MeasureOptions options, Player player);
+                                          MeasureOptions options, Player player,
+                                          std::span<const char> nodes = {});
 
 }  // namespace rotclean::detail

@@ -448,44 +448,26 @@ void Compressor::run_shared(const std::vector<std::size_t>& idx,
 
 namespace {
 
-// Every played track's interpolation, key count, times and values (their bit patterns).
-Fingerprint fingerprint(const std::vector<Candidate>& cands) {
-  Fingerprint f;
-  for (const Candidate& c : cands) {
-    const RotationTrack& t = c.played();
-    f.add(static_cast<std::uint64_t>(t.interpolation) << 56 ^ t.times.size() << 28 ^
-          t.values.size());
-    f.add(t.times.data(), t.times.size() * sizeof(float));
-    f.add(t.values.data(), t.values.size() * sizeof(glm::quat));
-  }
-  return f;
+// A played track's interpolation, key count, times and values (their bit patterns).
+void add_track(Fingerprint& f, const RotationTrack& t) {
+  f.add(static_cast<std::uint64_t>(t.interpolation) << 56 ^ t.times.size() << 28 ^ t.values.size());
+  f.add(t.times.data(), t.times.size() * sizeof(float));
+  f.add(t.values.data(), t.values.size() * sizeof(glm::quat));
 }
 
 }  // namespace
 
-// The full pose of `cands` against the source. The final check (grid_hz > 0) also measures
-// local angles: its errors are the report's.
-std::vector<NodeError> Compressor::measure(const std::vector<Candidate>& cands,
-                                           double grid_hz) const {
-  Fingerprint key;
-  const bool reuse = measured && grid_hz <= 0.0;
-  if (reuse) {
-    key = fingerprint(cands);
-    for (const Measured& m : *measured)
-      if (m.fingerprint == key) return m.errors;
-  }
-  std::vector<NodeError> errors = measure_fresh(cands, grid_hz);
-  if (reuse) measured->push_back({key, errors});
-  return errors;
-}
-
-std::vector<NodeError> Compressor::measure_fresh(const std::vector<Candidate>& cands,
-                                                 double grid_hz) const {
-  std::vector<const RotationTrack*> ref, cand;
+// The reference's tracks and the candidates' played tracks, as the metric takes them.
+void Compressor::pointers(const std::vector<Candidate>& cands,
+                          std::vector<const RotationTrack*>& ref,
+                          std::vector<const RotationTrack*>& cand) const {
   for (std::size_t i = 0; i < cands.size(); ++i) {
     ref.push_back(&reference[i]);
     cand.push_back(&cands[i].played());
   }
+}
+
+MeasureOptions Compressor::measure_options(double grid_hz) const {
   MeasureOptions mo;
   mo.shell_mm = options.shell_mm;
   // Refinement only steers (the final check decides): it measures keys and midpoints.
@@ -493,7 +475,78 @@ std::vector<NodeError> Compressor::measure_fresh(const std::vector<Candidate>& c
   mo.grid_hz = grid_hz;
   mo.angles = grid_hz > 0.0;
   mo.jobs = options.jobs;
-  return measure_for_player(skeleton, anim, ref, cand, mo, options.player);
+  return mo;
+}
+
+// Per node, a fingerprint of what its errors depend on: the grid, what is measured, and the
+// played tracks of the node and its ancestors.
+std::vector<Fingerprint> Compressor::chain_fingerprints(const std::vector<Candidate>& cands,
+                                                        double grid_hz) const {
+  const std::size_t n = skeleton.parent.size();
+  std::vector<const RotationTrack*> ref, cand;
+  pointers(cands, ref, cand);
+  const MeasureOptions mo = measure_options(grid_hz);
+  const std::vector<float> grid = dense_grid(anim, ref, cand, mo);
+  Fingerprint root;
+  root.add(static_cast<std::uint64_t>(mo.angles) << 32 ^ static_cast<std::uint64_t>(grid.size()));
+  root.add(grid.data(), grid.size() * sizeof(float));
+  std::vector<Fingerprint> own(n);
+  for (std::size_t i = 0; i < cands.size() && i < anim.rotations.size(); ++i) {
+    const int node = anim.rotations[i].node;
+    if (node >= 0 && static_cast<std::size_t>(node) < n)
+      add_track(own[static_cast<std::size_t>(node)], cands[i].played());
+  }
+  std::vector<Fingerprint> chain(n);
+  for (int j : skeleton.order) {
+    const int p = skeleton.parent[static_cast<std::size_t>(j)];
+    Fingerprint c = p < 0 ? root : chain[static_cast<std::size_t>(p)];
+    c.add(own[static_cast<std::size_t>(j)].a);
+    c.add(own[static_cast<std::size_t>(j)].b);
+    chain[static_cast<std::size_t>(j)] = c;
+  }
+  return chain;
+}
+
+// The full pose of `cands` against the source. The final check (grid_hz > 0) also measures
+// local angles: its errors are the report's. Nodes whose chains were measured before keep
+// those errors (exactly what measuring them again gives).
+std::vector<NodeError> Compressor::measure(const std::vector<Candidate>& cands,
+                                           double grid_hz) const {
+  if (!measured) return measure_fresh(cands, grid_hz);
+  const std::size_t n = skeleton.parent.size();
+  const std::vector<Fingerprint> chain = chain_fingerprints(cands, grid_hz);
+  measured->nodes.resize(n);
+  std::vector<NodeError> errors(n);
+  std::vector<char> need(n, 0);
+  bool any = false;
+  for (std::size_t j = 0; j < n; ++j) {
+    const auto& known = measured->nodes[j];
+    const auto it = std::find_if(known.begin(), known.end(),
+                                 [&](const auto& e) { return e.first == chain[j]; });
+    if (it != known.end()) {
+      errors[j] = it->second;
+    } else {
+      need[j] = 1;
+      any = true;
+    }
+  }
+  if (!any) return errors;
+  const std::vector<NodeError> fresh = measure_fresh(cands, grid_hz, need);
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!need[j]) continue;
+    errors[j] = fresh[j];
+    measured->nodes[j].emplace_back(chain[j], fresh[j]);
+  }
+  return errors;
+}
+
+std::vector<NodeError> Compressor::measure_fresh(const std::vector<Candidate>& cands,
+                                                 double grid_hz,
+                                                 std::span<const char> nodes) const {
+  std::vector<const RotationTrack*> ref, cand;
+  pointers(cands, ref, cand);
+  return measure_for_player(skeleton, anim, ref, cand, measure_options(grid_hz), options.player,
+                            nodes);
 }
 
 }  // namespace rotclean::detail

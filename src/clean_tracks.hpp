@@ -53,14 +53,14 @@ struct Compressor {
   // One per track (compress_memo.hpp): compress_one's earlier results at other tolerances.
   // Track i's memo is only touched by the job compressing track i.
   std::span<CompressMemo> memos;
-  // The steering measurements made so far, by a 128-bit fingerprint of the played tracks: the
-  // refinement often evaluates the same tracks again (a bisection step that changes no track),
-  // and the same tracks measure the same. Null: no reuse.
-  struct Measured {
-    Fingerprint fingerprint;
-    std::vector<NodeError> errors;
+  // The measurements made so far, per node: a node's errors depend only on the grid and on the
+  // played tracks of its chain (itself and its ancestors), so they are kept by a 128-bit
+  // fingerprint of those, and a measurement after a change measures again only the nodes whose
+  // chains changed (refinement often changes a few tracks, or none). Null: no reuse.
+  struct MeasureMemo {
+    std::vector<std::vector<std::pair<Fingerprint, NodeError>>> nodes;
   };
-  std::vector<Measured>* measured = nullptr;
+  MeasureMemo* measured = nullptr;
 
   // The source's own storage, when it is no larger than `c` (ties keep the source).
   void prefer_stored(std::size_t i, Candidate& c) const;
@@ -94,7 +94,14 @@ struct Compressor {
   // The full pose of `cands` against the source. The final check (grid_hz > 0) also measures
   // local angles: its errors are the report's.
   std::vector<NodeError> measure(const std::vector<Candidate>& cands, double grid_hz) const;
-  std::vector<NodeError> measure_fresh(const std::vector<Candidate>& cands, double grid_hz) const;
+  void pointers(const std::vector<Candidate>& cands, std::vector<const RotationTrack*>& ref,
+                std::vector<const RotationTrack*>& cand) const;
+  MeasureOptions measure_options(double grid_hz) const;
+  std::vector<Fingerprint> chain_fingerprints(const std::vector<Candidate>& cands,
+                                              double grid_hz) const;
+  // Without the memo; `nodes`: only the nodes marked (empty: all; see measure_subset.hpp).
+  std::vector<NodeError> measure_fresh(const std::vector<Candidate>& cands, double grid_hz,
+                                       std::span<const char> nodes = {}) const;
 };
 
 }  // namespace rotclean::detail

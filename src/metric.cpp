@@ -8,6 +8,7 @@
 #include <cmath>
 #include <optional>
 
+#include "measure_subset.hpp"
 #include "parallel.hpp"
 #include "rotclean/playback.hpp"
 #include "rotclean/quat.hpp"
@@ -182,6 +183,12 @@ struct Measurer {
   // other track adds nothing and is skipped.
   std::vector<std::vector<char>> same;
   std::vector<char> play_differs;
+  // Nodes measured (empty: all) and nodes posed: those and their ancestors (empty: all).
+  std::span<const char> nodes;
+  std::vector<char> active;
+
+  bool measured(std::size_t j) const { return nodes.empty() || nodes[j]; }
+  bool posed(int node) const { return active.empty() || active[static_cast<std::size_t>(node)]; }
 
   // The cursors of one block: the reference's, and per play the candidate's (a null entry:
   // the reference's track, played that way; nullopt where the reference's value is used).
@@ -221,7 +228,7 @@ struct Measurer {
         ref.scale[ch.node] = glm::dvec3(sample(ch.track, t));
     for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
       const int node = anim.rotations[i].node;
-      if (node >= 0 && std::size_t(node) < n) ref.rotation[node] = cur[i].at(t);
+      if (node >= 0 && std::size_t(node) < n && posed(node)) ref.rotation[node] = cur[i].at(t);
     }
     // The source as the spec means it: unit rotations, rest rotations included.
     if (!options.reference_as_decoded) normalize_all(ref.rotation);
@@ -234,7 +241,7 @@ struct Measurer {
     cand.rotation = ref.rotation;  // same sizes: copies without allocating
     for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
       const int node = anim.rotations[i].node;
-      if (node < 0 || std::size_t(node) >= n || !cur[i]) continue;
+      if (node < 0 || std::size_t(node) >= n || !cur[i] || !posed(node)) continue;
       const glm::dquat q = cur[i]->at(t);
       cand.rotation[node] = play.as_decoded ? q : glm::normalize(q);
     }
@@ -252,16 +259,18 @@ struct Measurer {
     Cursors cur = cursors();
     for (float t : times) {
       pose_reference(t, cur.ref, ref);
-      world_matrices(skeleton, ref, world_ref, false);
-      for (std::size_t j = 0; j < n; ++j) axes[j] = vertex_axes(world_ref[j], shell);
+      detail::world_matrices(skeleton, ref, world_ref, false, active);
+      for (std::size_t j = 0; j < n; ++j)
+        if (measured(j)) axes[j] = vertex_axes(world_ref[j], shell);
       cand.translation = ref.translation;
       cand.scale = ref.scale;
       std::fill(worst_deg.begin(), worst_deg.end(), 0.0);
       for (std::size_t p = 0; p < plays.size(); ++p) {
         if (!play_differs[p]) continue;
         pose_candidate(t, plays[p], cur.cand[p], ref, cand);
-        world_matrices(skeleton, cand, world_cand, false);
+        detail::world_matrices(skeleton, cand, world_cand, false, active);
         for (std::size_t j = 0; j < n; ++j) {
+          if (!measured(j)) continue;
           NodeError& e = out.errors[j];
           const double mm = 1000.0 * vertex_error(world_ref[j], world_cand[j], axes[j]);
           if (mm > e.max_object_mm) {
@@ -293,7 +302,33 @@ std::vector<NodeError> measure_worst(const Skeleton& skeleton, const Animation& 
                                      std::span<const RotationTrack* const> candidate,
                                      const MeasureOptions& options,
                                      std::span<const CandidatePlay> plays) {
+  return detail::measure_worst(skeleton, anim, reference, candidate, options, plays, {});
+}
+
+namespace {
+
+// The nodes marked and every ancestor of one.
+std::vector<char> with_ancestors(const Skeleton& skeleton, std::span<const char> nodes) {
+  std::vector<char> active(nodes.begin(), nodes.end());
+  for (std::size_t j = 0; j < active.size(); ++j) {
+    if (!nodes[j]) continue;
+    for (int p = skeleton.parent[j]; p >= 0 && !active[static_cast<std::size_t>(p)];
+         p = skeleton.parent[static_cast<std::size_t>(p)])
+      active[static_cast<std::size_t>(p)] = 1;
+  }
+  return active;
+}
+
+}  // namespace
+
+std::vector<NodeError> detail::measure_worst(const Skeleton& skeleton, const Animation& anim,
+                                             std::span<const RotationTrack* const> reference,
+                                             std::span<const RotationTrack* const> candidate,
+                                             const MeasureOptions& options,
+                                             std::span<const CandidatePlay> plays,
+                                             std::span<const char> nodes) {
   const std::size_t n = skeleton.parent.size();
+  if (!nodes.empty() && nodes.size() != n) nodes = {};
   const std::vector<float> grid = dense_grid(anim, reference, candidate, options);
   Measurer m{skeleton,
              anim,
@@ -303,7 +338,9 @@ std::vector<NodeError> measure_worst(const Skeleton& skeleton, const Animation& 
              plays,
              std::vector<bool>(n, false),
              {},
-             std::vector<char>(plays.size(), 0)};
+             std::vector<char>(plays.size(), 0),
+             nodes,
+             nodes.empty() ? std::vector<char>{} : with_ancestors(skeleton, nodes)};
   for (const CandidatePlay& play : plays) {
     m.same.emplace_back(anim.rotations.size(), 0);
     for (std::size_t i = 0; i < anim.rotations.size(); ++i)

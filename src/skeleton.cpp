@@ -6,6 +6,7 @@
 #include <glm/gtc/quaternion.hpp>
 #include <string>
 
+#include "measure_subset.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/sample.hpp"
 
@@ -95,8 +96,15 @@ void pose_at(const Skeleton& skeleton, const Animation& anim,
 
 void world_matrices(const Skeleton& skeleton, const Pose& pose, std::vector<glm::dmat4>& world,
                     bool normalize_rotations) {
+  detail::world_matrices(skeleton, pose, world, normalize_rotations, {});
+}
+
+void detail::world_matrices(const Skeleton& skeleton, const Pose& pose,
+                            std::vector<glm::dmat4>& world, bool normalize_rotations,
+                            std::span<const char> active) {
   world.resize(skeleton.parent.size());
   for (int j : skeleton.order) {
+    if (!active.empty() && !active[static_cast<std::size_t>(j)]) continue;
     glm::dmat4 local;
     if (skeleton.has_matrix[j]) {
       local = skeleton.matrix[j];
