@@ -218,7 +218,12 @@ const detail::SourceCurve& source_curve(std::span<const float> times,
   const double min_dot = options.reduce.min_dot;
   const int sub = std::max(0, options.reduce.subdivisions);
   CompressMemo* memo = options.memo;
-  if (memo && memo->curve && memo->curve->min_dot == min_dot && memo->curve->subdivisions == sub)
+  // A memo belongs to one track; the check only guards against a caller that breaks that.
+  const std::size_t n = std::min(times.size(), values.size());
+  if (memo && memo->curve && memo->curve->min_dot == min_dot && memo->curve->subdivisions == sub &&
+      memo->curve->keys.times.size() == n + memo->curve->keys.inserted &&
+      (n == 0 || (memo->curve->keys.times.front() == times.front() &&
+                  memo->curve->keys.times.back() == times[n - 1])))
     return *memo->curve;
   detail::SourceCurve c = detail::source_curve(times, values, min_dot, sub);
   if (memo && memo->keep_curve) {
