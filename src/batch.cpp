@@ -89,6 +89,50 @@ struct BlockStopSignals {
   ~BlockStopSignals() { pthread_sigmask(SIG_SETMASK, &old, nullptr); }
 };
 
+// Cleans the files on summary.jobs workers, each result into summary.files; files left when
+// options.stop is set stay not run.
+void run_workers(const std::vector<BatchFile>& files, const BatchOptions& options,
+                 const std::string& key, ProgressDisplay& progress, BatchSummary& summary) {
+  std::atomic<std::size_t> next{0};
+  auto worker = [&] {
+    for (;;) {
+      if (options.stop && options.stop->load()) return;
+      std::size_t i = next.fetch_add(1);
+      if (i >= files.size()) return;
+      progress.started(files[i]);
+      // Each index is written by exactly one worker; join() publishes the results.
+      summary.files[i] = process_one(files[i], options, key);
+      progress.finished(summary.files[i]);
+    }
+  };
+  std::size_t threads = std::min<std::size_t>(static_cast<std::size_t>(summary.jobs), files.size());
+  std::vector<std::thread> pool;
+  {
+    BlockStopSignals blocked;  // inherited by the workers only
+    for (std::size_t t = 0; t < threads; ++t) pool.emplace_back(worker);
+  }
+  for (auto& t : pool) t.join();
+}
+
+void count_statuses(BatchSummary& summary) {
+  for (const auto& f : summary.files) {
+    switch (f.status) {
+      case FileStatus::Cleaned:
+        ++summary.cleaned;
+        break;
+      case FileStatus::Skipped:
+        ++summary.skipped;
+        break;
+      case FileStatus::Failed:
+        ++summary.failed;
+        break;
+      case FileStatus::NotRun:
+        ++summary.not_run;
+        break;
+    }
+  }
+}
+
 }  // namespace
 
 const char* to_string(FileStatus status) {
@@ -150,45 +194,8 @@ BatchSummary run_batch(const BatchOptions& options) {
   for (std::size_t i = 0; i < files.size(); ++i) summary.files[i].file = files[i];
 
   ProgressDisplay progress(options.progress, options.progress_stream, files.size());
-  std::atomic<std::size_t> next{0};
-  auto worker = [&] {
-    for (;;) {
-      if (options.stop && options.stop->load()) return;
-      std::size_t i = next.fetch_add(1);
-      if (i >= files.size()) return;
-      progress.started(files[i]);
-      // Each index is written by exactly one worker; join() publishes the results.
-      summary.files[i] = process_one(files[i], options, key);
-      progress.finished(summary.files[i]);
-    }
-  };
-  {
-    std::size_t threads =
-        std::min<std::size_t>(static_cast<std::size_t>(summary.jobs), files.size());
-    std::vector<std::thread> pool;
-    {
-      BlockStopSignals blocked;  // inherited by the workers only
-      for (std::size_t t = 0; t < threads; ++t) pool.emplace_back(worker);
-    }
-    for (auto& t : pool) t.join();
-  }
-
-  for (const auto& f : summary.files) {
-    switch (f.status) {
-      case FileStatus::Cleaned:
-        ++summary.cleaned;
-        break;
-      case FileStatus::Skipped:
-        ++summary.skipped;
-        break;
-      case FileStatus::Failed:
-        ++summary.failed;
-        break;
-      case FileStatus::NotRun:
-        ++summary.not_run;
-        break;
-    }
-  }
+  run_workers(files, options, key, progress, summary);
+  count_statuses(summary);
   summary.interrupted = summary.not_run > 0;
   summary.seconds = seconds_since(t0);
   if (!options.report.empty()) {

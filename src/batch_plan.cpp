@@ -70,57 +70,51 @@ void discover(const fs::path& root, const fs::path& output_canonical,
   if (ec) throw UsageError(root.string() + ": cannot read the folder: " + ec.message());
 }
 
-}  // namespace
-
-std::vector<BatchFile> plan_batch(const BatchOptions& options) {
-  if (options.output_dir.empty()) throw UsageError("batch needs an output folder (-o DIR)");
-  if (options.inputs.empty() && options.listed.empty())
-    throw UsageError("batch needs input folders or files, or --files-from");
+// An input folder (discovered) or file; its folder joins `roots`.
+void add_input(const fs::path& input, const fs::path& output_canonical,
+               std::vector<BatchFile>& files, std::vector<fs::path>& roots) {
   std::error_code ec;
-  fs::path output_canonical;
-  if (fs::is_directory(options.output_dir, ec))
-    output_canonical = fs::weakly_canonical(options.output_dir, ec);
-
-  std::vector<BatchFile> files;
-  std::vector<fs::path> roots;  // absolute, normal input folders (for listed files)
-  for (const auto& input : options.inputs) {
-    if (fs::is_directory(input, ec)) {
-      if (!output_canonical.empty() && fs::weakly_canonical(input, ec) == output_canonical)
-        throw UsageError(input.string() + ": the output folder cannot be the input folder");
-      discover(input, output_canonical, files);
-      roots.push_back(absolute_normal(input));
-    } else if (fs::is_regular_file(input, ec)) {
-      if (!is_gltf_name(input)) throw UsageError(input.string() + ": not a .gltf or .glb file");
-      BatchFile f;
-      f.input = input;
-      f.relative = input.filename();
-      files.push_back(std::move(f));
-    } else {
-      throw UsageError(input.string() + ": no such file or folder");
-    }
-  }
-
-  fs::path base =
-      absolute_normal(options.base_dir.empty() ? fs::current_path(ec) : options.base_dir);
-  for (const auto& listed : options.listed) {
+  if (fs::is_directory(input, ec)) {
+    if (!output_canonical.empty() && fs::weakly_canonical(input, ec) == output_canonical)
+      throw UsageError(input.string() + ": the output folder cannot be the input folder");
+    discover(input, output_canonical, files);
+    roots.push_back(absolute_normal(input));
+  } else if (fs::is_regular_file(input, ec)) {
+    if (!is_gltf_name(input)) throw UsageError(input.string() + ": not a .gltf or .glb file");
     BatchFile f;
-    f.input = listed;
-    fs::path abs = absolute_normal(listed);
-    for (const auto& root : roots)
-      if (f.relative = below(abs, root); !f.relative.empty()) break;
-    if (f.relative.empty()) f.relative = below(abs, base);
-    if (f.relative.empty()) {
-      f.relative = listed.filename();
-      f.planning_error = listed.string() + ": is not below " + base.string() +
-                         " (listed files are mirrored by their path below --base)";
-    } else if (!is_gltf_name(listed)) {
-      f.planning_error = listed.string() + ": not a .gltf or .glb file";
-    } else if (!fs::is_regular_file(listed, ec)) {
-      f.planning_error = listed.string() + ": no such file";
-    }
+    f.input = input;
+    f.relative = input.filename();
     files.push_back(std::move(f));
+  } else {
+    throw UsageError(input.string() + ": no such file or folder");
   }
+}
 
+// A listed file, mirrored by its path below the first input folder holding it, else below
+// `base`; what is wrong with it becomes its planning error.
+BatchFile listed_file(const fs::path& listed, const std::vector<fs::path>& roots,
+                      const fs::path& base) {
+  std::error_code ec;
+  BatchFile f;
+  f.input = listed;
+  fs::path abs = absolute_normal(listed);
+  for (const auto& root : roots)
+    if (f.relative = below(abs, root); !f.relative.empty()) break;
+  if (f.relative.empty()) f.relative = below(abs, base);
+  if (f.relative.empty()) {
+    f.relative = listed.filename();
+    f.planning_error = listed.string() + ": is not below " + base.string() +
+                       " (listed files are mirrored by their path below --base)";
+  } else if (!is_gltf_name(listed)) {
+    f.planning_error = listed.string() + ": not a .gltf or .glb file";
+  } else if (!fs::is_regular_file(listed, ec)) {
+    f.planning_error = listed.string() + ": no such file";
+  }
+  return f;
+}
+
+// Every file's output, then the files in the order of their relative paths.
+void map_outputs(std::vector<BatchFile>& files, const BatchOptions& options) {
   for (auto& f : files) {
     f.relative = f.relative.lexically_normal();
     f.output = output_for(options.output_dir, f.relative, options.format);
@@ -130,10 +124,12 @@ std::vector<BatchFile> plan_batch(const BatchOptions& options) {
     if (ra != rb) return ra < rb;
     return a.input.generic_string() < b.input.generic_string();
   });
+}
 
-  // The same input twice (a folder and a listed file, say) is cleaned once; two inputs that map
-  // to one output: the first in order keeps it, the others fail. Decided before sharding, so every
-  // machine decides the same.
+// The same input twice (a folder and a listed file, say) is cleaned once; two inputs that map
+// to one output: the first in order keeps it, the others fail. Decided before sharding, so every
+// machine decides the same.
+std::vector<BatchFile> deduplicate(std::vector<BatchFile>& files) {
   std::set<fs::path> seen_inputs;
   std::map<fs::path, fs::path> output_owner;
   std::vector<BatchFile> unique;
@@ -147,6 +143,30 @@ std::vector<BatchFile> plan_batch(const BatchOptions& options) {
     }
     unique.push_back(std::move(f));
   }
+  return unique;
+}
+
+}  // namespace
+
+std::vector<BatchFile> plan_batch(const BatchOptions& options) {
+  if (options.output_dir.empty()) throw UsageError("batch needs an output folder (-o DIR)");
+  if (options.inputs.empty() && options.listed.empty())
+    throw UsageError("batch needs input folders or files, or --files-from");
+  std::error_code ec;
+  fs::path output_canonical;
+  if (fs::is_directory(options.output_dir, ec))
+    output_canonical = fs::weakly_canonical(options.output_dir, ec);
+
+  std::vector<BatchFile> files;
+  std::vector<fs::path> roots;  // absolute, normal input folders (for listed files)
+  for (const auto& input : options.inputs) add_input(input, output_canonical, files, roots);
+
+  fs::path base =
+      absolute_normal(options.base_dir.empty() ? fs::current_path(ec) : options.base_dir);
+  for (const auto& listed : options.listed) files.push_back(listed_file(listed, roots, base));
+
+  map_outputs(files, options);
+  std::vector<BatchFile> unique = deduplicate(files);
 
   std::vector<BatchFile> planned;
   for (auto& f : unique)

@@ -13,7 +13,6 @@
 #include <limits>
 #include <map>
 #include <sstream>
-#include <type_traits>
 
 #include "diff_eval.hpp"
 #include "rotclean/error.hpp"
@@ -154,11 +153,16 @@ Candidate constant_candidate(const glm::quat& q, float time) {
 std::string node_label(const Document& doc, int node) {
   if (node >= 0 && node < int(doc.nodes.size()) && !doc.nodes[node].name.empty())
     return doc.nodes[node].name;
-  return "#" + std::to_string(node);
+  // Appended, not "#" + string: GCC 12 warns falsely (-Wrestrict) on that operator+ inlined.
+  std::string label = "#";
+  label += std::to_string(node);
+  return label;
 }
 
 std::string animation_label(const Animation& anim, int index) {
-  return anim.name.empty() ? "#" + std::to_string(index) : "'" + anim.name + "'";
+  std::string label = anim.name.empty() ? "#" : "'";
+  label += anim.name.empty() ? std::to_string(index) : anim.name + "'";
+  return label;
 }
 
 // The animation reduced to one instant: every track holds one key, its value at that time.
@@ -450,6 +454,79 @@ void validate(const DiffOptions& options) {
 
 using namespace detail::diff_eval;
 
+namespace {
+
+template <class T>
+std::vector<const T*> pointers(const std::vector<T>& v) {
+  std::vector<const T*> p;
+  for (const auto& x : v) p.push_back(&x);
+  return p;
+}
+
+// Per animation: the reference tracks as played, then each mode's candidates.
+void build_candidates(const Animation& anim, const DiffOptions& options,
+                      std::vector<RotationTrack>& refs,
+                      std::vector<std::vector<Candidate>>& cands) {
+  refs.clear();
+  for (const RotationChannel& rc : anim.rotations) refs.push_back(as_played(rc.track));
+  std::optional<std::vector<float>> grid;
+  if (options.rate_hz) grid = uniform_grid(anim.start, anim.end, *options.rate_hz);
+  cands.assign(options.modes.size(), {});
+  for (std::size_t m = 0; m < options.modes.size(); ++m)
+    for (const RotationTrack& ref : refs)
+      cands[m].push_back(make_candidate(ref, options.modes[m], grid ? &*grid : nullptr));
+}
+
+AnimationDiff diff_animation(const Document& doc, const Skeleton& skeleton, std::size_t a,
+                             const std::vector<std::string>& modes, const DiffOptions& options) {
+  const Animation& anim = doc.animations[a];
+  AnimationDiff ad;
+  ad.index = int(a);
+  ad.name = anim.name;
+  ad.start = anim.start;
+  ad.end = anim.end;
+  std::vector<RotationTrack> refs;
+  std::vector<std::vector<Candidate>> cands;
+  build_candidates(anim, options, refs, cands);
+  for (std::size_t m = 0; m < options.modes.size(); ++m) {
+    std::vector<ChannelDiff> channels;
+    for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
+      channels.push_back(channel_identity(doc, anim, i));
+      channels.back().interpolation_cand = cands[m][i].track.interpolation;
+      channels.back().keys_cand = cands[m][i].track.times.size();
+    }
+    Comparison cmp{&anim, pointers(refs), pointers(cands[m])};
+    ad.modes.push_back(evaluate(doc, skeleton, cmp, modes[m], std::move(channels), options));
+  }
+  return ad;
+}
+
+// The worst node's vertex path, on the grid of comparison `wm` (the one with the worst node).
+VertexPath worst_path(const Document& doc, const Skeleton& skeleton, const DiffResult& r, int wm,
+                      const DiffOptions& options) {
+  const DiffTotals& t = r.totals[wm];
+  const Animation& anim = doc.animations[std::size_t(r.animations[t.worst_animation].index)];
+  std::vector<RotationTrack> refs;
+  std::vector<std::vector<Candidate>> cands;
+  build_candidates(anim, options, refs, cands);
+  std::vector<std::vector<const Candidate*>> cp;
+  for (const auto& c : cands) cp.push_back(pointers(c));
+  MeasureOptions go;
+  go.subdivisions = std::max(options.subdivisions, kPathSubdivisions);
+  std::vector<const RotationTrack*> keys;
+  for (const Candidate& c : cands[wm]) keys.push_back(&c.track);
+  const std::vector<float> times =
+      path_window(dense_grid(anim, pointers(refs), keys, go), t.worst_time);
+  VertexPath path =
+      vertex_path(skeleton, anim, pointers(refs), cp, t.worst_node, times, options.shell_mm);
+  path.animation = t.worst_animation;
+  path.node = t.worst_node;
+  path.node_name = t.worst_node_name;
+  return path;
+}
+
+}  // namespace
+
 DiffResult diff_modes(const Document& doc, const DiffOptions& options) {
   validate(options);
   if (options.modes.empty()) throw UsageError("diff: no modes to compare");
@@ -460,69 +537,12 @@ DiffResult diff_modes(const Document& doc, const DiffOptions& options) {
   r.warnings = doc.warnings;
   for (DiffMode m : options.modes) r.modes.push_back(to_string(m));
   const Skeleton skeleton = make_skeleton(doc);
-
-  // Per animation: the reference tracks as played, then each mode's candidates.
-  auto build = [&](const Animation& anim, std::vector<RotationTrack>& refs,
-                   std::vector<std::vector<Candidate>>& cands) {
-    refs.clear();
-    for (const RotationChannel& rc : anim.rotations) refs.push_back(as_played(rc.track));
-    std::optional<std::vector<float>> grid;
-    if (options.rate_hz) grid = uniform_grid(anim.start, anim.end, *options.rate_hz);
-    cands.assign(options.modes.size(), {});
-    for (std::size_t m = 0; m < options.modes.size(); ++m)
-      for (const RotationTrack& ref : refs)
-        cands[m].push_back(make_candidate(ref, options.modes[m], grid ? &*grid : nullptr));
-  };
-  auto pointers = [](const auto& v) {
-    std::vector<const std::remove_cvref_t<decltype(v[0])>*> p;
-    for (const auto& x : v) p.push_back(&x);
-    return p;
-  };
-
-  for (std::size_t a = 0; a < doc.animations.size(); ++a) {
-    const Animation& anim = doc.animations[a];
-    AnimationDiff ad;
-    ad.index = int(a);
-    ad.name = anim.name;
-    ad.start = anim.start;
-    ad.end = anim.end;
-    std::vector<RotationTrack> refs;
-    std::vector<std::vector<Candidate>> cands;
-    build(anim, refs, cands);
-    for (std::size_t m = 0; m < options.modes.size(); ++m) {
-      std::vector<ChannelDiff> channels;
-      for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
-        channels.push_back(channel_identity(doc, anim, i));
-        channels.back().interpolation_cand = cands[m][i].track.interpolation;
-        channels.back().keys_cand = cands[m][i].track.times.size();
-      }
-      Comparison cmp{&anim, pointers(refs), pointers(cands[m])};
-      ad.modes.push_back(evaluate(doc, skeleton, cmp, r.modes[m], std::move(channels), options));
-    }
-    r.animations.push_back(std::move(ad));
-  }
+  for (std::size_t a = 0; a < doc.animations.size(); ++a)
+    r.animations.push_back(diff_animation(doc, skeleton, a, r.modes, options));
   fill_totals(r);
 
   const int wm = worst_mode(r);
-  if (options.keep_path && wm >= 0) {
-    const DiffTotals& t = r.totals[wm];
-    const Animation& anim = doc.animations[std::size_t(r.animations[t.worst_animation].index)];
-    std::vector<RotationTrack> refs;
-    std::vector<std::vector<Candidate>> cands;
-    build(anim, refs, cands);
-    std::vector<std::vector<const Candidate*>> cp;
-    for (const auto& c : cands) cp.push_back(pointers(c));
-    MeasureOptions go;
-    go.subdivisions = std::max(options.subdivisions, kPathSubdivisions);
-    std::vector<const RotationTrack*> keys;
-    for (const Candidate& c : cands[wm]) keys.push_back(&c.track);
-    const std::vector<float> times =
-        path_window(dense_grid(anim, pointers(refs), keys, go), t.worst_time);
-    r.path = vertex_path(skeleton, anim, pointers(refs), cp, t.worst_node, times, options.shell_mm);
-    r.path->animation = t.worst_animation;
-    r.path->node = t.worst_node;
-    r.path->node_name = t.worst_node_name;
-  }
+  if (options.keep_path && wm >= 0) r.path = worst_path(doc, skeleton, r, wm, options);
   return r;
 }
 

@@ -14,7 +14,10 @@ namespace {
 using nlohmann::ordered_json;
 
 std::string anim_label(const AnimationDiff& a) {
-  return a.name.empty() ? "#" + std::to_string(a.index) : a.name;
+  if (!a.name.empty()) return a.name;
+  std::string label = "#";  // appended: see diff.cpp's node_label
+  label += std::to_string(a.index);
+  return label;
 }
 
 ordered_json worst_json(const DiffResult& r, int animation, int node, const std::string& name,
@@ -97,6 +100,137 @@ std::string pad(std::string s, std::size_t width, bool right = false) {
   return right ? fill + s : s + fill;
 }
 
+void table_title(std::ostringstream& o, const DiffResult& r) {
+  if (r.two_files) {
+    o << "rotclean diff: " << r.file_a << " vs " << r.file_b << " (shell " << fixed(r.shell_mm, 0)
+      << " mm)\n";
+    if (!r.structural.empty()) {
+      o << "structural differences:\n";
+      for (const std::string& s : r.structural) o << "  " << s << "\n";
+    }
+  } else {
+    o << "rotclean diff: " << r.file_a << " (";
+    o << (r.rate_hz ? "resampled at " + general(*r.rate_hz) + " Hz" : std::string("source keys"))
+      << ", shell " << fixed(r.shell_mm, 0) << " mm; reference: glTF playback)\n";
+  }
+}
+
+// Per comparison totals.
+void totals_rows(std::ostringstream& o, const DiffResult& r) {
+  o << pad(r.two_files ? "" : "mode", 8) << pad("max deg", 10, true) << pad("mean deg", 10, true)
+    << pad("max mm", 10, true) << "   worst node (any node, as clean counts)\n";
+  for (std::size_t m = 0; m < r.totals.size(); ++m) {
+    const DiffTotals& t = r.totals[m];
+    o << pad(r.two_files ? "B vs A" : t.mode, 8) << pad(fixed(t.max_angle_deg), 10, true)
+      << pad(fixed(t.mean_angle_deg), 10, true) << pad(fixed(t.max_object_mm), 10, true) << "   ";
+    if (t.worst_animation < 0 || (t.max_object_mm == 0.0 && t.max_angle_deg == 0.0)) {
+      o << "-\n";
+      continue;
+    }
+    const AnimationDiff& a = r.animations[std::size_t(t.worst_animation)];
+    o << t.worst_node_name << " in " << anim_label(a) << " at " << fixed(t.worst_time) << " s\n";
+  }
+}
+
+// The comparison of `a` with the largest mm (then angle); 0 when it has none.
+std::size_t worst_mode(const AnimationDiff& a) {
+  std::size_t best = 0;
+  for (std::size_t m = 1; m < a.modes.size(); ++m)
+    if (a.modes[m].max_object_mm > a.modes[best].max_object_mm ||
+        (a.modes[m].max_object_mm == a.modes[best].max_object_mm &&
+         a.modes[m].max_angle_deg > a.modes[best].max_angle_deg))
+      best = m;
+  return best;
+}
+
+// Per animation (when there are several): the worst joint under the worst comparison.
+void per_animation_rows(std::ostringstream& o, const DiffResult& r) {
+  std::size_t w = 9;
+  for (const AnimationDiff& a : r.animations) w = std::max(w, anim_label(a).size());
+  w = std::min<std::size_t>(w, 24);
+  o << "\nper animation (worst comparison and its worst joint):\n";
+  for (const AnimationDiff& a : r.animations) {
+    const std::size_t best = worst_mode(a);
+    o << "  " << pad(anim_label(a), w);
+    if (a.modes.empty() || a.modes[best].worst_node < 0) {
+      o << "  no rotation channels\n";
+      continue;
+    }
+    const ModeDiff& md = a.modes[best];
+    o << "  " << pad(r.two_files ? "B" : md.mode, 6) << pad(fixed(md.max_angle_deg), 9, true)
+      << " deg" << pad(fixed(md.max_object_mm), 10, true) << " mm   " << md.worst_node_name
+      << " at " << fixed(md.worst_time) << " s\n";
+  }
+}
+
+struct JointRow {
+  std::size_t a, c;
+  double mm, deg;
+};
+
+// Every (animation, channel), ranked by its worst comparison.
+std::vector<JointRow> rank_joints(const DiffResult& r) {
+  std::vector<JointRow> rows;
+  for (std::size_t a = 0; a < r.animations.size(); ++a) {
+    const AnimationDiff& ad = r.animations[a];
+    if (ad.modes.empty()) continue;
+    for (std::size_t c = 0; c < ad.modes[0].channels.size(); ++c) {
+      JointRow row{a, c, 0.0, 0.0};
+      for (const ModeDiff& md : ad.modes) {
+        row.mm = std::max(row.mm, md.channels[c].max_object_mm);
+        row.deg = std::max(row.deg, md.channels[c].max_angle_deg);
+      }
+      rows.push_back(row);
+    }
+  }
+  std::stable_sort(rows.begin(), rows.end(), [](const JointRow& x, const JointRow& y) {
+    return x.mm != y.mm ? x.mm > y.mm : x.deg > y.deg;
+  });
+  return rows;
+}
+
+const std::string& row_node_name(const DiffResult& r, const JointRow& row) {
+  return r.animations[row.a].modes[0].channels[row.c].node_name;
+}
+
+// Worst joints first, the `shown` first rows of `rows`.
+void worst_joints_rows(std::ostringstream& o, const DiffResult& r,
+                       const std::vector<JointRow>& rows, std::size_t shown) {
+  std::size_t anim_w = 9, node_w = 4;
+  for (std::size_t i = 0; i < shown; ++i) {
+    anim_w = std::max(anim_w, anim_label(r.animations[rows[i].a]).size());
+    node_w = std::max(node_w, row_node_name(r, rows[i]).size());
+  }
+  anim_w = std::min<std::size_t>(anim_w, 20);
+  node_w = std::min<std::size_t>(node_w, 28);
+  // One file: deg and mm per mode (times are in the JSON); two files: deg, mm and the time.
+  const bool with_time = r.two_files;
+  o << "\nworst joints (" << shown << " of " << rows.size() << "; deg = max local angle, mm = max "
+    << "object-space error" << (with_time ? ", s = time of the worst mm" : "") << ")\n";
+  o << pad("animation", anim_w) << "  " << pad("node", node_w);
+  for (const std::string& m : r.modes) {
+    o << "  " << pad((r.two_files ? std::string("B") : m) + " deg", 10, true) << pad("mm", 9, true);
+    if (with_time) o << pad("s", 8, true);
+  }
+  o << "\n";
+  for (std::size_t i = 0; i < shown; ++i) {
+    const AnimationDiff& ad = r.animations[rows[i].a];
+    o << pad(anim_label(ad), anim_w) << "  " << pad(row_node_name(r, rows[i]), node_w);
+    for (const ModeDiff& md : ad.modes) {
+      const ChannelDiff& c = md.channels[rows[i].c];
+      o << "  " << pad(fixed(c.max_angle_deg), 10, true) << pad(fixed(c.max_object_mm), 9, true);
+      if (with_time) o << pad(fixed(c.worst_time, 2), 8, true);
+    }
+    o << "\n";
+  }
+}
+
+void worst_joints(std::ostringstream& o, const DiffResult& r, int top) {
+  const std::vector<JointRow> rows = rank_joints(r);
+  const std::size_t shown = std::min(rows.size(), std::size_t(std::max(top, 0)));
+  if (shown > 0) worst_joints_rows(o, r, rows, shown);
+}
+
 }  // namespace
 
 std::string diff_json(const DiffResult& r) {
@@ -168,111 +302,10 @@ std::string diff_csv(const DiffResult& r) {
 
 std::string diff_table(const DiffResult& r, int top) {
   std::ostringstream o;
-  if (r.two_files) {
-    o << "rotclean diff: " << r.file_a << " vs " << r.file_b << " (shell " << fixed(r.shell_mm, 0)
-      << " mm)\n";
-    if (!r.structural.empty()) {
-      o << "structural differences:\n";
-      for (const std::string& s : r.structural) o << "  " << s << "\n";
-    }
-  } else {
-    o << "rotclean diff: " << r.file_a << " (";
-    o << (r.rate_hz ? "resampled at " + general(*r.rate_hz) + " Hz" : std::string("source keys"))
-      << ", shell " << fixed(r.shell_mm, 0) << " mm; reference: glTF playback)\n";
-  }
-
-  // Per comparison totals.
-  o << pad(r.two_files ? "" : "mode", 8) << pad("max deg", 10, true) << pad("mean deg", 10, true)
-    << pad("max mm", 10, true) << "   worst node (any node, as clean counts)\n";
-  for (std::size_t m = 0; m < r.totals.size(); ++m) {
-    const DiffTotals& t = r.totals[m];
-    o << pad(r.two_files ? "B vs A" : t.mode, 8) << pad(fixed(t.max_angle_deg), 10, true)
-      << pad(fixed(t.mean_angle_deg), 10, true) << pad(fixed(t.max_object_mm), 10, true) << "   ";
-    if (t.worst_animation < 0 || (t.max_object_mm == 0.0 && t.max_angle_deg == 0.0)) {
-      o << "-\n";
-      continue;
-    }
-    const AnimationDiff& a = r.animations[std::size_t(t.worst_animation)];
-    o << t.worst_node_name << " in " << anim_label(a) << " at " << fixed(t.worst_time) << " s\n";
-  }
-
-  // Per animation (when there are several): the worst joint under the worst comparison.
-  if (r.animations.size() > 1) {
-    std::size_t w = 9;
-    for (const AnimationDiff& a : r.animations) w = std::max(w, anim_label(a).size());
-    w = std::min<std::size_t>(w, 24);
-    o << "\nper animation (worst comparison and its worst joint):\n";
-    for (const AnimationDiff& a : r.animations) {
-      std::size_t best = 0;
-      for (std::size_t m = 1; m < a.modes.size(); ++m)
-        if (a.modes[m].max_object_mm > a.modes[best].max_object_mm ||
-            (a.modes[m].max_object_mm == a.modes[best].max_object_mm &&
-             a.modes[m].max_angle_deg > a.modes[best].max_angle_deg))
-          best = m;
-      o << "  " << pad(anim_label(a), w);
-      if (a.modes.empty() || a.modes[best].worst_node < 0) {
-        o << "  no rotation channels\n";
-        continue;
-      }
-      const ModeDiff& md = a.modes[best];
-      o << "  " << pad(r.two_files ? "B" : md.mode, 6) << pad(fixed(md.max_angle_deg), 9, true)
-        << " deg" << pad(fixed(md.max_object_mm), 10, true) << " mm   " << md.worst_node_name
-        << " at " << fixed(md.worst_time) << " s\n";
-    }
-  }
-
-  // Worst joints first: every (animation, channel), ranked by its worst comparison.
-  struct Row {
-    std::size_t a, c;
-    double mm, deg;
-  };
-  std::vector<Row> rows;
-  for (std::size_t a = 0; a < r.animations.size(); ++a) {
-    const AnimationDiff& ad = r.animations[a];
-    if (ad.modes.empty()) continue;
-    for (std::size_t c = 0; c < ad.modes[0].channels.size(); ++c) {
-      Row row{a, c, 0.0, 0.0};
-      for (const ModeDiff& md : ad.modes) {
-        row.mm = std::max(row.mm, md.channels[c].max_object_mm);
-        row.deg = std::max(row.deg, md.channels[c].max_angle_deg);
-      }
-      rows.push_back(row);
-    }
-  }
-  std::stable_sort(rows.begin(), rows.end(), [](const Row& x, const Row& y) {
-    return x.mm != y.mm ? x.mm > y.mm : x.deg > y.deg;
-  });
-  const std::size_t shown = std::min(rows.size(), std::size_t(std::max(top, 0)));
-  if (shown == 0) return o.str();
-  std::size_t anim_w = 9, node_w = 4;
-  for (std::size_t i = 0; i < shown; ++i) {
-    anim_w = std::max(anim_w, anim_label(r.animations[rows[i].a]).size());
-    node_w =
-        std::max(node_w, r.animations[rows[i].a].modes[0].channels[rows[i].c].node_name.size());
-  }
-  anim_w = std::min<std::size_t>(anim_w, 20);
-  node_w = std::min<std::size_t>(node_w, 28);
-  // One file: deg and mm per mode (times are in the JSON); two files: deg, mm and the time.
-  const bool with_time = r.two_files;
-  o << "\nworst joints (" << shown << " of " << rows.size() << "; deg = max local angle, mm = max "
-    << "object-space error" << (with_time ? ", s = time of the worst mm" : "") << ")\n";
-  o << pad("animation", anim_w) << "  " << pad("node", node_w);
-  for (const std::string& m : r.modes) {
-    o << "  " << pad((r.two_files ? std::string("B") : m) + " deg", 10, true) << pad("mm", 9, true);
-    if (with_time) o << pad("s", 8, true);
-  }
-  o << "\n";
-  for (std::size_t i = 0; i < shown; ++i) {
-    const AnimationDiff& ad = r.animations[rows[i].a];
-    o << pad(anim_label(ad), anim_w) << "  "
-      << pad(ad.modes[0].channels[rows[i].c].node_name, node_w);
-    for (const ModeDiff& md : ad.modes) {
-      const ChannelDiff& c = md.channels[rows[i].c];
-      o << "  " << pad(fixed(c.max_angle_deg), 10, true) << pad(fixed(c.max_object_mm), 9, true);
-      if (with_time) o << pad(fixed(c.worst_time, 2), 8, true);
-    }
-    o << "\n";
-  }
+  table_title(o, r);
+  totals_rows(o, r);
+  if (r.animations.size() > 1) per_animation_rows(o, r);
+  worst_joints(o, r, top);
   return o.str();
 }
 

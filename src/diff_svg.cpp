@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 
 #include "svg_draw.hpp"
@@ -121,14 +122,23 @@ void error_panel(std::ostringstream& o, const DiffResult& r, const Ranked& row, 
                 mode_dash(md.mode), 1.5);
 }
 
-void path_panel(std::ostringstream& o, const DiffResult& r, const Box& box) {
-  const VertexPath& p = *r.path;
+// The plane of largest motion of a path (in millimetres), and the projection onto it.
+struct MotionPlane {
+  Eigen::Vector3d mean, e1, e2;
+  std::pair<double, double> project(const glm::dvec3& v) const {
+    const Eigen::Vector3d q = Eigen::Vector3d(v.x, v.y, v.z) * 1e3 - mean;
+    return std::pair<double, double>(q.dot(e1), q.dot(e2));
+  }
+};
+
+// nullopt when the path has no points.
+std::optional<MotionPlane> motion_plane(const VertexPath& p) {
   // Points in millimetres; the plane of largest motion from the covariance of all of them.
   std::vector<Eigen::Vector3d> pts;
   for (const auto& v : p.reference) pts.emplace_back(v.x * 1e3, v.y * 1e3, v.z * 1e3);
   for (const auto& m : p.modes)
     for (const auto& v : m) pts.emplace_back(v.x * 1e3, v.y * 1e3, v.z * 1e3);
-  if (pts.empty()) return;
+  if (pts.empty()) return std::nullopt;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const auto& q : pts) mean += q;
   mean /= double(pts.size());
@@ -136,50 +146,68 @@ void path_panel(std::ostringstream& o, const DiffResult& r, const Box& box) {
   for (const auto& q : pts) cov += (q - mean) * (q - mean).transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   // Eigenvalues come in increasing order: the last two columns span the plane.
-  const Eigen::Vector3d e1 = eig.eigenvectors().col(2), e2 = eig.eigenvectors().col(1);
-  auto project = [&](const glm::dvec3& v) {
-    const Eigen::Vector3d q = Eigen::Vector3d(v.x, v.y, v.z) * 1e3 - mean;
-    return std::pair<double, double>(q.dot(e1), q.dot(e2));
-  };
-  std::vector<std::pair<double, double>> ref;
-  for (const auto& v : p.reference) ref.push_back(project(v));
-  double xmin = 0, xmax = 0, ymin = 0, ymax = 0, dev = 0.0;
-  for (const auto& [x, y] : ref) {
+  return MotionPlane{mean, eig.eigenvectors().col(2), eig.eigenvectors().col(1)};
+}
+
+using PlanePoints = std::vector<std::pair<double, double>>;
+
+// The extent of the projected points, the origin included.
+struct Bounds {
+  double xmin = 0, xmax = 0, ymin = 0, ymax = 0;
+  void add(double x, double y) {
     xmin = std::min(xmin, x), xmax = std::max(xmax, x);
     ymin = std::min(ymin, y), ymax = std::max(ymax, y);
   }
+  double extent() const { return std::max({xmax - xmin, ymax - ymin, 1e-6}); }
+};
+
+// Differences far below the path's size would vanish under its line: magnify them (by a round
+// factor, said on the picture) to about 4% of the extent.
+double magnification(const VertexPath& p, double extent) {
+  double dev = 0.0;
   for (const auto& m : p.modes)
     for (std::size_t i = 0; i < m.size() && i < p.reference.size(); ++i)
       dev = std::max(dev, glm::length(m[i] - p.reference[i]) * 1e3);
-  double extent = std::max({xmax - xmin, ymax - ymin, 1e-6});
-  // Differences far below the path's size would vanish under its line: magnify them (by a round
-  // factor, said on the picture) to about 4% of the extent.
   double gain = 1.0;
   if (dev > 0.0 && dev < 0.04 * extent) {
     const double want = 0.04 * extent / dev;
     const double p10 = std::pow(10.0, std::floor(std::log10(want)));
     gain = want >= 5 * p10 ? 5 * p10 : want >= 2 * p10 ? 2 * p10 : p10;
   }
-  std::vector<std::vector<std::pair<double, double>>> modes;
+  return gain;
+}
+
+// Each comparison's projected path, its differences from `ref` magnified by `gain`.
+std::vector<PlanePoints> magnified_modes(const VertexPath& p, const MotionPlane& plane,
+                                         const PlanePoints& ref, double gain, Bounds& bounds) {
+  std::vector<PlanePoints> modes;
   for (const auto& m : p.modes) {
     modes.emplace_back();
     for (std::size_t i = 0; i < m.size() && i < ref.size(); ++i) {
-      const auto q = project(m[i]);
+      const auto q = plane.project(m[i]);
       const double x = ref[i].first + gain * (q.first - ref[i].first);
       const double y = ref[i].second + gain * (q.second - ref[i].second);
       modes.back().emplace_back(x, y);
-      xmin = std::min(xmin, x), xmax = std::max(xmax, x);
-      ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+      bounds.add(x, y);
     }
   }
-  // Equal scale on both axes, centred, with a margin.
-  extent = std::max({xmax - xmin, ymax - ymin, 1e-6}) * 1.1;
-  const double cx = (xmin + xmax) / 2, cy = (ymin + ymax) / 2;
+  return modes;
+}
+
+// Equal scale on both axes, centred, with a margin.
+Axes square_axes(const Box& box, const Bounds& b) {
+  const double extent = b.extent() * 1.1;
+  const double cx = (b.xmin + b.xmax) / 2, cy = (b.ymin + b.ymax) / 2;
   const double aspect = box.h / box.w;
   Axes a{box, cx - extent / 2, cx + extent / 2, cy - extent * aspect / 2, cy + extent * aspect / 2};
   if (aspect < 1.0)
     a = Axes{box, cx - extent / aspect / 2, cx + extent / aspect / 2, cy - extent / 2,
              cy + extent / 2};
+  return a;
+}
+
+void path_caption(std::ostringstream& o, const DiffResult& r, const Box& box, double gain) {
+  const VertexPath& p = *r.path;
   const AnimationDiff& ad = r.animations[std::size_t(p.animation)];
   o << "<text x='" << num(box.x) << "' y='" << num(box.y - 24) << "' font-size='13'>"
     << "<tspan font-weight='bold'>Virtual vertex path of " << esc(shorten(p.node_name, 28))
@@ -190,47 +218,57 @@ void path_panel(std::ostringstream& o, const DiffResult& r, const Box& box) {
     << " s, projected on its plane of largest motion"
     << (gain > 1.0 ? "; differences from the reference \u00d7" + general(gain) : std::string())
     << "</text>\n";
-  axes_frame(o, a, "principal axis 1 (mm)", "principal axis 2 (mm)", false);
-  auto line = [&](const std::vector<std::pair<double, double>>& pts2, const char* color,
-                  double width, const char* extra) {
-    if (pts2.empty()) return;
-    o << "<polyline fill='none' stroke='" << color << "' stroke-width='" << num(width) << "' "
-      << extra << " stroke-linejoin='round' points='";
-    double lx = 1e300, ly = 1e300;
-    for (const auto& [x, y] : pts2) {
-      const double X = a.px(x), Y = a.py(y);
-      if (std::fabs(X - lx) + std::fabs(Y - ly) < 1.5) continue;  // steps too small to see
-      o << num(X) << ',' << num(Y) << ' ';
-      lx = X, ly = Y;
-    }
-    o << "'/>\n";
-  };
-  line(ref, kReferenceColor, 5.0, "stroke-linecap='round'");
-  for (std::size_t m = 0; m < modes.size(); ++m)
-    line(modes[m], mode_color(r.modes[m]), 1.5, mode_dash(r.modes[m]));
-  if (!ref.empty()) {
-    // Mark where the path starts; the label goes on the side with room.
-    const double X = a.px(ref[0].first), Y = a.py(ref[0].second);
-    const bool right = X < box.x + box.w - 70;
-    o << "<circle cx='" << num(X) << "' cy='" << num(Y) << "' r='4' fill='none' stroke='#333'/>"
-      << "<text x='" << num(right ? X + 7 : X - 7) << "' y='" << num(Y + 4) << "' font-size='11' "
-      << "fill='#333' text-anchor='" << (right ? "start" : "end")
-      << "'>t = " << general(p.times.empty() ? 0.0 : p.times.front()) << " s</text>\n";
-  }
 }
 
-}  // namespace
+void path_line(std::ostringstream& o, const Axes& a, const PlanePoints& pts, const char* color,
+               double width, const char* extra) {
+  if (pts.empty()) return;
+  o << "<polyline fill='none' stroke='" << color << "' stroke-width='" << num(width) << "' "
+    << extra << " stroke-linejoin='round' points='";
+  double lx = 1e300, ly = 1e300;
+  for (const auto& [x, y] : pts) {
+    const double X = a.px(x), Y = a.py(y);
+    if (std::fabs(X - lx) + std::fabs(Y - ly) < 1.5) continue;  // steps too small to see
+    o << num(X) << ',' << num(Y) << ' ';
+    lx = X, ly = Y;
+  }
+  o << "'/>\n";
+}
 
-std::string diff_svg(const DiffResult& r, const SvgOptions& options) {
-  const std::vector<Ranked> rows = rank_joints(r);
-  const std::size_t k = std::min(rows.size(), std::size_t(std::max(options.joints, 1)));
-  const double width = 1200, top = 96, panel_h = 110, panel_gap = 50;
-  const double left_h = double(std::max<std::size_t>(k, 1)) * (panel_h + panel_gap);
-  const double right_h = 470 + 40 + 22.0 * double(r.modes.size() + 1);
-  const double height = top + std::max(left_h, right_h) + 10;
+// Marks where the path starts; the label goes on the side with room.
+void start_marker(std::ostringstream& o, const Axes& a, const Box& box,
+                  const std::pair<double, double>& start, const VertexPath& p) {
+  const double X = a.px(start.first), Y = a.py(start.second);
+  const bool right = X < box.x + box.w - 70;
+  o << "<circle cx='" << num(X) << "' cy='" << num(Y) << "' r='4' fill='none' stroke='#333'/>"
+    << "<text x='" << num(right ? X + 7 : X - 7) << "' y='" << num(Y + 4) << "' font-size='11' "
+    << "fill='#333' text-anchor='" << (right ? "start" : "end")
+    << "'>t = " << general(p.times.empty() ? 0.0 : p.times.front()) << " s</text>\n";
+}
 
-  std::ostringstream o;
-  svg_open(o, width, height);
+void path_panel(std::ostringstream& o, const DiffResult& r, const Box& box) {
+  const VertexPath& p = *r.path;
+  const std::optional<MotionPlane> plane = motion_plane(p);
+  if (!plane) return;
+  PlanePoints ref;
+  for (const auto& v : p.reference) ref.push_back(plane->project(v));
+  Bounds bounds;
+  for (const auto& [x, y] : ref) bounds.add(x, y);
+  const double gain = magnification(p, bounds.extent());
+  const std::vector<PlanePoints> modes = magnified_modes(p, *plane, ref, gain, bounds);
+  const Axes a = square_axes(box, bounds);
+  path_caption(o, r, box, gain);
+  axes_frame(o, a, "principal axis 1 (mm)", "principal axis 2 (mm)", false);
+  path_line(o, a, ref, kReferenceColor, 5.0, "stroke-linecap='round'");
+  for (std::size_t m = 0; m < modes.size(); ++m)
+    path_line(o, a, modes[m], mode_color(r.modes[m]), 1.5, mode_dash(r.modes[m]));
+  if (!ref.empty()) start_marker(o, a, box, ref[0], p);
+}
+
+// Layout of the picture, in pixels.
+constexpr double kWidth = 1200, kTop = 96, kPanelH = 110, kPanelGap = 50;
+
+void svg_title(std::ostringstream& o, const DiffResult& r) {
   std::string title = "rotclean diff: " + r.file_a;
   if (r.two_files) title += "  vs  " + r.file_b;
   o << "<text x='20' y='28' font-size='18' font-weight='bold'>" << esc(title) << "</text>\n";
@@ -240,35 +278,42 @@ std::string diff_svg(const DiffResult& r, const SvgOptions& options) {
          : r.rate_hz ? "each mode resampled at " + general(*r.rate_hz) + " Hz"
                      : std::string("each mode plays the same keys");
   o << "<text x='20' y='48' font-size='12' fill='#444'>" << esc(sub) << "</text>\n";
+}
 
-  // Legend.
-  double lx = 20;
+// One legend entry at x = lx, which moves on past it.
+void legend_entry(std::ostringstream& o, double& lx, const std::string& label, const char* color,
+                  const char* dash, double w) {
   const double ly = 72;
-  auto legend = [&](const std::string& label, const char* color, const char* dash, double w) {
-    o << "<line x1='" << num(lx) << "' y1='" << num(ly) << "' x2='" << num(lx + 28) << "' y2='"
-      << num(ly) << "' stroke='" << color << "' stroke-width='" << num(w) << "'" << dash << "/>"
-      << "<text x='" << num(lx + 34) << "' y='" << num(ly + 4) << "' font-size='12'>" << esc(label)
-      << "</text>\n";
-    lx += 44 + 7.5 * double(label.size());
-  };
-  for (const std::string& m : r.modes)
-    legend(r.two_files ? "B" : m, mode_color(m), mode_dash(m), 2.5);
-  legend("reference (path)", kReferenceColor, "", 5);
+  o << "<line x1='" << num(lx) << "' y1='" << num(ly) << "' x2='" << num(lx + 28) << "' y2='"
+    << num(ly) << "' stroke='" << color << "' stroke-width='" << num(w) << "'" << dash << "/>"
+    << "<text x='" << num(lx + 34) << "' y='" << num(ly + 4) << "' font-size='12'>" << esc(label)
+    << "</text>\n";
+  lx += 44 + 7.5 * double(label.size());
+}
 
-  // Error over time, worst joints first.
+void legend(std::ostringstream& o, const DiffResult& r) {
+  double lx = 20;
+  for (const std::string& m : r.modes)
+    legend_entry(o, lx, r.two_files ? "B" : m, mode_color(m), mode_dash(m), 2.5);
+  legend_entry(o, lx, "reference (path)", kReferenceColor, "", 5);
+}
+
+// Error over time, the k worst joints first.
+void error_panels(std::ostringstream& o, const DiffResult& r, const std::vector<Ranked>& rows,
+                  std::size_t k) {
   for (std::size_t i = 0; i < k; ++i)
     error_panel(o, r, rows[i], int(i + 1),
-                Box{82, top + 20 + double(i) * (panel_h + panel_gap), 560, panel_h});
+                Box{82, kTop + 20 + double(i) * (kPanelH + kPanelGap), 560, kPanelH});
   if (rows.empty())
-    o << "<text x='70' y='" << num(top + 40) << "' font-size='13'>no rotation channels</text>\n";
+    o << "<text x='70' y='" << num(kTop + 40) << "' font-size='13'>no rotation channels</text>\n";
   if (rows.size() > k)
-    o << "<text x='82' y='" << num(top + double(k) * (panel_h + panel_gap) + 8)
+    o << "<text x='82' y='" << num(kTop + double(k) * (kPanelH + kPanelGap) + 8)
       << "' font-size='11' fill='#555'>" << rows.size() - k
       << " more joints below these; see the table or --csv</text>\n";
+}
 
-  // The worst joint's path and the totals.
-  const Box pbox{730, top + 44, 440, 440};
-  if (r.path) path_panel(o, r, pbox);
+// The per-comparison totals, below the path panel `pbox`.
+void totals_table(std::ostringstream& o, const DiffResult& r, const Box& pbox) {
   double ty = pbox.y + pbox.h + 50;
   o << "<text x='" << num(pbox.x - 40) << "' y='" << num(ty) << "' font-size='12' "
     << "font-weight='bold'>" << (r.two_files ? "" : "mode") << "<tspan x='" << num(pbox.x + 60)
@@ -286,6 +331,26 @@ std::string diff_svg(const DiffResult& r, const SvgOptions& options) {
       << num(t.max_object_mm, 3) << " mm</tspan><tspan x='" << num(pbox.x + 260) << "'>"
       << esc(shorten(worst, 26)) << "</tspan></text>\n";
   }
+}
+
+}  // namespace
+
+std::string diff_svg(const DiffResult& r, const SvgOptions& options) {
+  const std::vector<Ranked> rows = rank_joints(r);
+  const std::size_t k = std::min(rows.size(), std::size_t(std::max(options.joints, 1)));
+  const double left_h = double(std::max<std::size_t>(k, 1)) * (kPanelH + kPanelGap);
+  const double right_h = 470 + 40 + 22.0 * double(r.modes.size() + 1);
+  const double height = kTop + std::max(left_h, right_h) + 10;
+
+  std::ostringstream o;
+  svg_open(o, kWidth, height);
+  svg_title(o, r);
+  legend(o, r);
+  error_panels(o, r, rows, k);
+  // The worst joint's path and the totals.
+  const Box pbox{730, kTop + 44, 440, 440};
+  if (r.path) path_panel(o, r, pbox);
+  totals_table(o, r, pbox);
   o << "</svg>\n";
   return o.str();
 }

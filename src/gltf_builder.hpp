@@ -5,6 +5,7 @@
 #pragma once
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <string>
 #include <tuple>
@@ -150,10 +151,27 @@ struct Builder {
 
   int add_rotation_output(const RotationChannel& r, const std::string& ctx);
 
+  // The track's keys as xyzw floats (CUBICSPLINE: in-tangent, value, out-tangent), checked.
+  std::vector<float> rotation_floats(const RotationTrack& t, const std::string& ctx) const;
+
+  // Shorts through the meshopt QUATERNION filter, r.meshopt_bits per component.
+  int add_filtered_rotation(const RotationChannel& r, json a, const std::string& ctx);
+
   // A non-rotation output copied element-exact, tightly packed and densified.
   int copy_output(int old, const std::string& ctx);
 
   void rebuild_animations();
+
+  // An output sampler: (source sampler, input, output, interpolation).
+  using SamplerKey = std::tuple<long long, int, int, std::string>;
+
+  // Animation `a` with fresh accessors and samplers; false when no channel is left.
+  bool rebuild_animation(std::size_t a, json& anim);
+
+  // The sampler channel `c` of animation `a` (using source sampler `s`) gets, its accessors
+  // written; nullopt when the channel is removed.
+  std::optional<SamplerKey> channel_sampler(std::size_t a, std::size_t c, long long s,
+                                            const json& samplers);
 
   // A .glb holds every image it can in its BIN chunk (external files and data: URIs, which in a
   // GLB the validator warns about), tagged with the type its bytes are; a .gltf keeps data: URIs

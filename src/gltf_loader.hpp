@@ -73,6 +73,14 @@ struct Loader {
   }
 
   void precheck_json();
+  void refuse_khr_meshopt(const json& j) const;
+  void precheck_buffer_views(const json& buffers, const json& views) const;
+  void precheck_view(std::size_t i, const json& v, const json& buffers,
+                     const std::vector<std::size_t>& buffer_lengths) const;
+  void precheck_meshopt_view(std::size_t i, const json& v, const json& buffers,
+                             const std::vector<std::size_t>& buffer_lengths) const;
+  // Every element of array `key` (named `what` in messages) refers to an existing bufferView.
+  void precheck_view_refs(const char* key, const char* what, std::size_t views) const;
 
   // Buffers tinygltf must not load: EXT_meshopt_compression fallback buffers (tagged, or with no
   // uri and referenced by compressed views), which may have no data at all. rotclean decodes the

@@ -89,36 +89,25 @@ bool is_fallback_buffer(const json& buffer) {
   return it != e->end() && it->is_boolean() && it->get<bool>();
 }
 
-MeshoptView parse_meshopt_view(const json& view, std::span<const std::size_t> buffer_lengths) {
-  const json* e = meshopt_extension(view);
-  if (!e || !e->is_object()) bad("EXT_meshopt_compression is not an object");
-  MeshoptView d;
-  d.buffer = get_size(*e, "buffer", true);
-  d.byte_offset = get_size(*e, "byteOffset", false);
-  d.byte_length = get_size(*e, "byteLength", true);
-  d.byte_stride = get_size(*e, "byteStride", true);
-  d.count = get_size(*e, "count", true);
-  const std::string mode = get_string(*e, "mode", true, "");
-  const std::string filter = get_string(*e, "filter", false, "NONE");
-  if (mode == "ATTRIBUTES")
-    d.mode = MeshoptMode::Attributes;
-  else if (mode == "TRIANGLES")
-    d.mode = MeshoptMode::Triangles;
-  else if (mode == "INDICES")
-    d.mode = MeshoptMode::Indices;
-  else
-    bad("EXT_meshopt_compression has unknown mode '" + mode + "'");
-  if (filter == "NONE")
-    d.filter = MeshoptFilter::None;
-  else if (filter == "OCTAHEDRAL")
-    d.filter = MeshoptFilter::Octahedral;
-  else if (filter == "QUATERNION")
-    d.filter = MeshoptFilter::Quaternion;
-  else if (filter == "EXPONENTIAL")
-    d.filter = MeshoptFilter::Exponential;
-  else
-    bad("EXT_meshopt_compression has unknown filter '" + filter + "'");
+namespace {
 
+MeshoptMode parse_mode(const std::string& mode) {
+  if (mode == "ATTRIBUTES") return MeshoptMode::Attributes;
+  if (mode == "TRIANGLES") return MeshoptMode::Triangles;
+  if (mode == "INDICES") return MeshoptMode::Indices;
+  bad("EXT_meshopt_compression has unknown mode '" + mode + "'");
+}
+
+MeshoptFilter parse_filter(const std::string& filter) {
+  if (filter == "NONE") return MeshoptFilter::None;
+  if (filter == "OCTAHEDRAL") return MeshoptFilter::Octahedral;
+  if (filter == "QUATERNION") return MeshoptFilter::Quaternion;
+  if (filter == "EXPONENTIAL") return MeshoptFilter::Exponential;
+  bad("EXT_meshopt_compression has unknown filter '" + filter + "'");
+}
+
+// The byteStride, filter and count the mode allows.
+void check_layout(const MeshoptView& d) {
   const std::string stride = "byteStride " + std::to_string(d.byte_stride);
   if (d.mode == MeshoptMode::Attributes) {
     if (d.byte_stride == 0 || d.byte_stride % 4 != 0 || d.byte_stride > 256)
@@ -140,6 +129,12 @@ MeshoptView parse_meshopt_view(const json& view, std::span<const std::size_t> bu
       bad("EXT_meshopt_compression mode TRIANGLES needs a count divisible by 3, has " +
           std::to_string(d.count));
   }
+}
+
+// The decoded size against the parent bufferView, the compressed range against its buffer.
+void check_extent(const MeshoptView& d, const json& view,
+                  std::span<const std::size_t> buffer_lengths) {
+  const std::string stride = "byteStride " + std::to_string(d.byte_stride);
   // count is at most SIZE_MAX / 2, so its product with the stride can still overflow.
   if (d.count > std::numeric_limits<std::size_t>::max() / d.byte_stride)
     bad("EXT_meshopt_compression count " + std::to_string(d.count) + " times " + stride +
@@ -160,6 +155,25 @@ MeshoptView parse_meshopt_view(const json& view, std::span<const std::size_t> bu
     bad("EXT_meshopt_compression data (byteOffset " + std::to_string(d.byte_offset) +
         ", byteLength " + std::to_string(d.byte_length) + ") is outside buffer " +
         std::to_string(d.buffer) + " (byteLength " + std::to_string(blen) + ")");
+}
+
+}  // namespace
+
+MeshoptView parse_meshopt_view(const json& view, std::span<const std::size_t> buffer_lengths) {
+  const json* e = meshopt_extension(view);
+  if (!e || !e->is_object()) bad("EXT_meshopt_compression is not an object");
+  MeshoptView d;
+  d.buffer = get_size(*e, "buffer", true);
+  d.byte_offset = get_size(*e, "byteOffset", false);
+  d.byte_length = get_size(*e, "byteLength", true);
+  d.byte_stride = get_size(*e, "byteStride", true);
+  d.count = get_size(*e, "count", true);
+  const std::string mode = get_string(*e, "mode", true, "");
+  const std::string filter = get_string(*e, "filter", false, "NONE");
+  d.mode = parse_mode(mode);
+  d.filter = parse_filter(filter);
+  check_layout(d);
+  check_extent(d, view, buffer_lengths);
   return d;
 }
 

@@ -109,6 +109,15 @@ void Loader::precheck_json() {
   const json& j = src.json;
   if (!j.is_object()) fail("broken JSON: the top level is not an object");
   check([&] { detail::check_asset(j); });
+  refuse_khr_meshopt(j);
+  const json& buffers = array("buffers");
+  const json& views = array("bufferViews");
+  precheck_buffer_views(buffers, views);
+  precheck_view_refs("images", "image", views.size());
+  precheck_view_refs("accessors", "accessor", views.size());
+}
+
+void Loader::refuse_khr_meshopt(const json& j) const {
   // KHR_meshopt_compression (the Khronos successor) uses bitstream versions Debian's
   // libmeshoptimizer 0.18 cannot decode; its fallback buffers usually hold no data, which
   // tinygltf would fill with unrelated GLB bytes: refuse rather than read garbage.
@@ -119,8 +128,9 @@ void Loader::precheck_json() {
         fail(
             "requires extension KHR_meshopt_compression, which rotclean cannot read (it "
             "reads EXT_meshopt_compression: gltfpack -cc writes it unless given -ce khr)");
-  const json& buffers = array("buffers");
-  const json& views = array("bufferViews");
+}
+
+void Loader::precheck_buffer_views(const json& buffers, const json& views) const {
   for (std::size_t i = 0; i < buffers.size(); ++i)
     if (!buffers[i].is_object()) fail("buffer " + std::to_string(i) + " is not an object");
   std::vector<std::size_t> buffer_lengths;
@@ -129,53 +139,54 @@ void Loader::precheck_json() {
     get_index(b, "byteLength", blen);
     buffer_lengths.push_back(blen < 0 ? 0 : std::size_t(blen));
   }
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    const json& v = views[i];
-    if (!v.is_object()) fail("bufferView " + std::to_string(i) + " is not an object");
-    long long b = -1, off = 0, len = -1;
-    get_index(v, "buffer", b);
-    get_index(v, "byteOffset", off);
-    get_index(v, "byteLength", len);
-    if (b < 0 || std::size_t(b) >= buffers.size())
-      fail("bufferView " + std::to_string(i) + " refers to buffer " + std::to_string(b) +
-           ", which does not exist");
-    long long blen = -1;
-    get_index(buffers[std::size_t(b)], "byteLength", blen);
-    if (off < 0 || len < 1 || blen < 0 || off > blen || len > blen - off)
-      fail("bufferView " + std::to_string(i) + " (byteOffset " + std::to_string(off) +
-           ", byteLength " + std::to_string(len) + ") is outside buffer " + std::to_string(b) +
-           " (byteLength " + std::to_string(blen) + ")");
-    if (detail::meshopt_extension(v)) {
-      // Every compressed view is checked (cheap, JSON only); only animation data is decoded.
-      const json* e = detail::meshopt_extension(v);
-      long long from = -1;
-      if (e->is_object() && get_index(*e, "buffer", from) && from >= 0 &&
-          std::size_t(from) < buffers.size() && detail::is_fallback_buffer(buffers[from]))
-        fail("bufferView " + std::to_string(i) +
-             ": EXT_meshopt_compression takes its data from buffer " + std::to_string(from) +
-             ", a fallback buffer (which holds no compressed data)");
-      try {
-        detail::parse_meshopt_view(v, buffer_lengths);
-      } catch (const detail::MeshoptError& e) {
-        fail("bufferView " + std::to_string(i) + ": " + e.what());
-      }
-    }
+  for (std::size_t i = 0; i < views.size(); ++i)
+    precheck_view(i, views[i], buffers, buffer_lengths);
+}
+
+void Loader::precheck_view(std::size_t i, const json& v, const json& buffers,
+                           const std::vector<std::size_t>& buffer_lengths) const {
+  if (!v.is_object()) fail("bufferView " + std::to_string(i) + " is not an object");
+  long long b = -1, off = 0, len = -1;
+  get_index(v, "buffer", b);
+  get_index(v, "byteOffset", off);
+  get_index(v, "byteLength", len);
+  if (b < 0 || std::size_t(b) >= buffers.size())
+    fail("bufferView " + std::to_string(i) + " refers to buffer " + std::to_string(b) +
+         ", which does not exist");
+  long long blen = -1;
+  get_index(buffers[std::size_t(b)], "byteLength", blen);
+  if (off < 0 || len < 1 || blen < 0 || off > blen || len > blen - off)
+    fail("bufferView " + std::to_string(i) + " (byteOffset " + std::to_string(off) +
+         ", byteLength " + std::to_string(len) + ") is outside buffer " + std::to_string(b) +
+         " (byteLength " + std::to_string(blen) + ")");
+  // Every compressed view is checked (cheap, JSON only); only animation data is decoded.
+  if (detail::meshopt_extension(v)) precheck_meshopt_view(i, v, buffers, buffer_lengths);
+}
+
+void Loader::precheck_meshopt_view(std::size_t i, const json& v, const json& buffers,
+                                   const std::vector<std::size_t>& buffer_lengths) const {
+  const json* e = detail::meshopt_extension(v);
+  long long from = -1;
+  if (e->is_object() && get_index(*e, "buffer", from) && from >= 0 &&
+      std::size_t(from) < buffers.size() && detail::is_fallback_buffer(buffers[from]))
+    fail("bufferView " + std::to_string(i) +
+         ": EXT_meshopt_compression takes its data from buffer " + std::to_string(from) +
+         ", a fallback buffer (which holds no compressed data)");
+  try {
+    detail::parse_meshopt_view(v, buffer_lengths);
+  } catch (const detail::MeshoptError& e) {
+    fail("bufferView " + std::to_string(i) + ": " + e.what());
   }
-  const json& images = array("images");
-  for (std::size_t i = 0; i < images.size(); ++i) {
+}
+
+void Loader::precheck_view_refs(const char* key, const char* what, std::size_t views) const {
+  const json& objects = array(key);
+  for (std::size_t i = 0; i < objects.size(); ++i) {
     long long v = 0;
-    if (images[i].is_object() && get_index(images[i], "bufferView", v) &&
-        (v < 0 || std::size_t(v) >= views.size()))
-      fail("image " + std::to_string(i) + " refers to bufferView " + std::to_string(v) +
-           ", which does not exist");
-  }
-  const json& accessors = array("accessors");
-  for (std::size_t i = 0; i < accessors.size(); ++i) {
-    long long v = 0;
-    if (accessors[i].is_object() && get_index(accessors[i], "bufferView", v) &&
-        (v < 0 || std::size_t(v) >= views.size()))
-      fail("accessor " + std::to_string(i) + " refers to bufferView " + std::to_string(v) +
-           ", which does not exist");
+    if (objects[i].is_object() && get_index(objects[i], "bufferView", v) &&
+        (v < 0 || std::size_t(v) >= views))
+      fail(std::string(what) + " " + std::to_string(i) + " refers to bufferView " +
+           std::to_string(v) + ", which does not exist");
   }
 }
 

@@ -70,6 +70,52 @@ void check_asset(const json& j) {
                     "\": the file needs a glTF newer than 2.0, which rotclean reads");
 }
 
+namespace {
+
+// What a channel animates, as the key two channels of one animation must not share: a node's
+// property (by path or by a KHR_animation_pointer to a node's TRS / weights: the same target
+// either way), or another pointer by its text.
+struct AnimatedTarget {
+  std::string key;
+  std::optional<std::size_t> node;
+};
+
+std::optional<AnimatedTarget> pointer_target(const json& t) {
+  const json* ext = t.contains("extensions") && t["extensions"].is_object() &&
+                            t["extensions"].contains("KHR_animation_pointer")
+                        ? &t["extensions"]["KHR_animation_pointer"]
+                        : nullptr;
+  if (!ext || !ext->is_object() || !ext->contains("pointer") || !(*ext)["pointer"].is_string())
+    return std::nullopt;
+  const std::string pointer = (*ext)["pointer"].get<std::string>();
+  std::optional<std::size_t> node;
+  std::string animated;
+  try {
+    if (const auto np = parse_node_pointer(pointer); np && np->node >= 0) {
+      node = static_cast<std::size_t>(np->node);
+      animated = to_string(np->path);
+    }
+  } catch (const PointerError&) {
+    // An invalid pointer is the reader's to report, naming the rule it breaks.
+  }
+  if (node) return AnimatedTarget{"node " + std::to_string(*node) + " " + animated, node};
+  return AnimatedTarget{"pointer " + pointer, std::nullopt};
+}
+
+// nullopt for a channel without a target this check can compare (the reader reports it).
+std::optional<AnimatedTarget> animated_target(const json& ch) {
+  if (!ch.is_object() || !ch.contains("target") || !ch["target"].is_object()) return std::nullopt;
+  const json& t = ch["target"];
+  if (!t.contains("path") || !t["path"].is_string()) return std::nullopt;
+  const std::string path = t["path"].get<std::string>();
+  if (path == "pointer") return pointer_target(t);
+  if (!t.contains("node") || !t["node"].is_number_unsigned()) return std::nullopt;
+  const std::size_t node = t["node"].get<std::size_t>();
+  return AnimatedTarget{"node " + std::to_string(node) + " " + path, node};
+}
+
+}  // namespace
+
 void check_channel_targets(const json& j) {
   auto anims = j.find("animations");
   if (anims == j.end() || !anims->is_array()) return;
@@ -80,53 +126,20 @@ void check_channel_targets(const json& j) {
     const json& channels = anim["channels"];
     std::map<std::string, std::size_t> first;  // target -> first channel using it
     for (std::size_t c = 0; c < channels.size(); ++c) {
-      const json& ch = channels[c];
-      if (!ch.is_object() || !ch.contains("target") || !ch["target"].is_object()) continue;
-      const json& t = ch["target"];
-      if (!t.contains("path") || !t["path"].is_string()) continue;
-      const std::string path = t["path"].get<std::string>();
-      // The node property the channel animates, by path or by a KHR_animation_pointer to a node's
-      // TRS / weights (the same target either way); other pointers are keyed by their text.
-      std::string key;
-      std::optional<std::size_t> node;
-      std::string animated = path;
-      if (path == "pointer") {
-        const json* ext = t.contains("extensions") && t["extensions"].is_object() &&
-                                  t["extensions"].contains("KHR_animation_pointer")
-                              ? &t["extensions"]["KHR_animation_pointer"]
-                              : nullptr;
-        if (!ext || !ext->is_object() || !ext->contains("pointer") ||
-            !(*ext)["pointer"].is_string())
-          continue;
-        const std::string pointer = (*ext)["pointer"].get<std::string>();
-        key = "pointer " + pointer;
-        try {
-          if (const auto np = parse_node_pointer(pointer); np && np->node >= 0) {
-            node = static_cast<std::size_t>(np->node);
-            animated = to_string(np->path);
-          }
-        } catch (const PointerError&) {
-          // An invalid pointer is the reader's to report, naming the rule it breaks.
-        }
-      } else if (t.contains("node") && t["node"].is_number_unsigned()) {
-        node = t["node"].get<std::size_t>();
-      } else {
-        continue;
-      }
-      if (node) {
-        key = "node " + std::to_string(*node) + " " + animated;
-        if (nodes && *node < nodes->size() && (*nodes)[*node].is_object() &&
-            (*nodes)[*node].contains("matrix"))
-          throw RuleError("animation " + std::to_string(a) + " channel " + std::to_string(c) +
-                          " animates node " + std::to_string(*node) +
-                          ", which has a matrix (an animated node must use translation, "
-                          "rotation and scale, never matrix)");
-      }
-      auto [it, added] = first.emplace(key, c);
+      const std::optional<AnimatedTarget> target = animated_target(channels[c]);
+      if (!target) continue;
+      const std::optional<std::size_t> node = target->node;
+      if (node && nodes && *node < nodes->size() && (*nodes)[*node].is_object() &&
+          (*nodes)[*node].contains("matrix"))
+        throw RuleError("animation " + std::to_string(a) + " channel " + std::to_string(c) +
+                        " animates node " + std::to_string(*node) +
+                        ", which has a matrix (an animated node must use translation, "
+                        "rotation and scale, never matrix)");
+      auto [it, added] = first.emplace(target->key, c);
       if (!added)
         throw RuleError("animation " + std::to_string(a) + ": channels " +
                         std::to_string(it->second) + " and " + std::to_string(c) + " both target " +
-                        key +
+                        target->key +
                         " (within one animation each target may be used only once; which one "
                         "plays is undefined)");
     }

@@ -67,6 +67,36 @@ std::vector<std::uint8_t> read_file(const fs::path& p, const std::string& out_na
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+// Rotation floats `c` as `enc` into `bytes`, the accessor's componentType (and normalized) set
+// in `a`; returns the element size.
+std::size_t encode_rotation(const std::vector<float>& c, Encoding enc, json& a,
+                            std::vector<std::uint8_t>& bytes) {
+  if (enc == Encoding::Float) {
+    a["componentType"] = detail::kFloat;
+    bytes.resize(c.size() * 4);
+    std::memcpy(bytes.data(), c.data(), bytes.size());
+    return 16;
+  }
+  if (enc == Encoding::Int16) {
+    a["componentType"] = detail::kShort;
+    a["normalized"] = true;
+    bytes.resize(c.size() * 2);
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      auto v = std::int16_t(std::clamp(std::lround(double(c[i]) * 32767.0), -32767L, 32767L));
+      std::memcpy(bytes.data() + 2 * i, &v, 2);
+    }
+    return 8;
+  }
+  a["componentType"] = detail::kByte;
+  a["normalized"] = true;
+  bytes.resize(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    auto v = std::int8_t(std::clamp(std::lround(double(c[i]) * 127.0), -127L, 127L));
+    std::memcpy(bytes.data() + i, &v, 1);
+  }
+  return 4;
+}
+
 }  // namespace
 
 using detail::gltf_write::Builder;
@@ -192,8 +222,7 @@ int Builder::add_times(const std::vector<float>& times, const std::string& ctx) 
   return add_accessor(std::move(a), std::move(bytes), animation_storage(4));
 }
 
-int Builder::add_rotation_output(const RotationChannel& r, const std::string& ctx) {
-  const RotationTrack& t = r.track;
+std::vector<float> Builder::rotation_floats(const RotationTrack& t, const std::string& ctx) const {
   const bool cubic = t.interpolation == Interpolation::CubicSpline;
   if (t.values.size() != t.times.size() || (cubic && (t.in_tangents.size() != t.times.size() ||
                                                       t.out_tangents.size() != t.times.size())))
@@ -211,53 +240,39 @@ int Builder::add_rotation_output(const RotationChannel& r, const std::string& ct
   }
   for (float v : c)
     if (!std::isfinite(v)) internal(ctx + ": the track has a non-finite value");
+  return c;
+}
+
+int Builder::add_filtered_rotation(const RotationChannel& r, json a, const std::string& ctx) {
+  // The QUATERNION filter: exactly meshopt_quat_encode(values, bits), the keys the pipeline
+  // measured through meshopt_quat_roundtrip (CUBICSPLINE tangents are not unit quaternions
+  // and cannot be filtered: such tracks fall through to plain shorts, filter NONE).
+  std::vector<std::int16_t> filtered;
+  try {
+    filtered = meshopt_quat_encode(r.track.values, r.meshopt_bits);
+  } catch (const std::invalid_argument& e) {
+    internal(ctx + ": meshopt_bits " + std::to_string(r.meshopt_bits) + ": " + e.what());
+  }
+  a["componentType"] = detail::kShort;
+  a["normalized"] = true;
+  std::vector<std::uint8_t> bytes(filtered.size() * 2);
+  std::memcpy(bytes.data(), filtered.data(), bytes.size());
+  return add_accessor(std::move(a), std::move(bytes), {8, detail::MeshoptFilter::Quaternion});
+}
+
+int Builder::add_rotation_output(const RotationChannel& r, const std::string& ctx) {
+  const bool cubic = r.track.interpolation == Interpolation::CubicSpline;
+  const std::vector<float> c = rotation_floats(r.track, ctx);
   Encoding enc = r.encoding;
   if (enc != Encoding::Float &&
       std::any_of(c.begin(), c.end(), [](float v) { return std::abs(v) > 1.0f; }))
     enc = Encoding::Float;  // tangents beyond [-1, 1] cannot be stored normalized
-  std::vector<std::uint8_t> bytes;
   json a = {{"count", c.size() / 4}, {"type", "VEC4"}};
   if (!r.compressed_at.empty()) a["extras"] = {{"rotclean_budget", r.compressed_at}};
-  if (options.meshopt && enc == Encoding::Int16 && r.meshopt_bits > 0 && !cubic) {
-    // The QUATERNION filter: exactly meshopt_quat_encode(values, bits), the keys the pipeline
-    // measured through meshopt_quat_roundtrip (CUBICSPLINE tangents are not unit quaternions
-    // and cannot be filtered: such tracks fall through to plain shorts, filter NONE).
-    std::vector<std::int16_t> filtered;
-    try {
-      filtered = meshopt_quat_encode(t.values, r.meshopt_bits);
-    } catch (const std::invalid_argument& e) {
-      internal(ctx + ": meshopt_bits " + std::to_string(r.meshopt_bits) + ": " + e.what());
-    }
-    a["componentType"] = detail::kShort;
-    a["normalized"] = true;
-    bytes.resize(filtered.size() * 2);
-    std::memcpy(bytes.data(), filtered.data(), bytes.size());
-    return add_accessor(std::move(a), std::move(bytes), {8, detail::MeshoptFilter::Quaternion});
-  }
-  std::size_t element_size = 16;
-  if (enc == Encoding::Float) {
-    a["componentType"] = detail::kFloat;
-    bytes.resize(c.size() * 4);
-    std::memcpy(bytes.data(), c.data(), bytes.size());
-  } else if (enc == Encoding::Int16) {
-    a["componentType"] = detail::kShort;
-    a["normalized"] = true;
-    element_size = 8;
-    bytes.resize(c.size() * 2);
-    for (std::size_t i = 0; i < c.size(); ++i) {
-      auto v = std::int16_t(std::clamp(std::lround(double(c[i]) * 32767.0), -32767L, 32767L));
-      std::memcpy(bytes.data() + 2 * i, &v, 2);
-    }
-  } else {
-    a["componentType"] = detail::kByte;
-    a["normalized"] = true;
-    element_size = 4;
-    bytes.resize(c.size());
-    for (std::size_t i = 0; i < c.size(); ++i) {
-      auto v = std::int8_t(std::clamp(std::lround(double(c[i]) * 127.0), -127L, 127L));
-      std::memcpy(bytes.data() + i, &v, 1);
-    }
-  }
+  if (options.meshopt && enc == Encoding::Int16 && r.meshopt_bits > 0 && !cubic)
+    return add_filtered_rotation(r, std::move(a), ctx);
+  std::vector<std::uint8_t> bytes;
+  const std::size_t element_size = encode_rotation(c, enc, a, bytes);
   return add_accessor(std::move(a), std::move(bytes), animation_storage(element_size));
 }
 
@@ -282,6 +297,63 @@ int Builder::copy_output(int old, const std::string& ctx) {
   return index;
 }
 
+std::optional<Builder::SamplerKey> Builder::channel_sampler(std::size_t a, std::size_t c,
+                                                            long long s, const json& samplers) {
+  if (src.skipped_channel[a][c]) {
+    const json& old = samplers[std::size_t(s)];
+    auto remap = [&](const char* k) {
+      long long i = old.value(k, -1LL);
+      return i >= 0 && std::size_t(i) < accessor_map.size() ? accessor_map[std::size_t(i)] : -1;
+    };
+    return SamplerKey{s, remap("input"), remap("output"),
+                      old.value("interpolation", std::string("LINEAR"))};
+  }
+  const std::string ctx = "animation " + std::to_string(a) + " channel " + std::to_string(c);
+  const Animation& da = doc.animations[a];
+  auto rot = std::find_if(da.rotations.begin(), da.rotations.end(),
+                          [&](const RotationChannel& r) { return r.channel == int(c); });
+  if (rot != da.rotations.end()) {
+    if (rot->remove) return std::nullopt;
+    const int in = add_times(rot->track.times, ctx);
+    const int out = add_rotation_output(*rot, ctx);
+    return SamplerKey{s, in, out, to_string(rot->track.interpolation)};
+  }
+  auto info = std::find_if(da.channels.begin(), da.channels.end(),
+                           [&](const ChannelInfo& i) { return i.channel == int(c); });
+  if (info == da.channels.end()) internal(ctx + " is missing from the document");
+  const int in = add_times(src.sampler_times[a][std::size_t(s)], ctx);
+  const int out = copy_output(info->output_accessor, ctx);
+  return SamplerKey{s, in, out, to_string(info->interpolation)};
+}
+
+bool Builder::rebuild_animation(std::size_t a, json& anim) {
+  const json& channels = anim["channels"];
+  const json& samplers = anim["samplers"];
+  json out_channels = json::array(), out_samplers = json::array();
+  std::map<SamplerKey, int> sampler_index;
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    json ch = channels[c];
+    const long long s = ch.value("sampler", -1LL);
+    const std::optional<SamplerKey> key = channel_sampler(a, c, s, samplers);
+    if (!key) continue;
+    auto found = sampler_index.find(*key);
+    if (found == sampler_index.end()) {
+      json o = samplers[std::size_t(s)];
+      o["input"] = std::get<1>(*key);
+      o["output"] = std::get<2>(*key);
+      o["interpolation"] = std::get<3>(*key);
+      out_samplers.push_back(std::move(o));
+      found = sampler_index.emplace(*key, int(out_samplers.size() - 1)).first;
+    }
+    ch["sampler"] = found->second;
+    out_channels.push_back(std::move(ch));
+  }
+  if (out_channels.empty()) return false;  // an animation needs a channel: drop it
+  anim["channels"] = std::move(out_channels);
+  anim["samplers"] = std::move(out_samplers);
+  return true;
+}
+
 void Builder::rebuild_animations() {
   json* anims = find_path(plan.j, {"animations"});
   if (!anims || !anims->is_array()) return;
@@ -290,59 +362,7 @@ void Builder::rebuild_animations() {
   json kept = json::array();
   for (std::size_t a = 0; a < anims->size(); ++a) {
     json& anim = (*anims)[a];
-    const Animation& da = doc.animations[a];
-    const json& channels = anim["channels"];
-    const json& samplers = anim["samplers"];
-    json out_channels = json::array(), out_samplers = json::array();
-    std::map<std::tuple<long long, int, int, std::string>, int> sampler_index;
-    auto sampler = [&](long long s, int in, int out, const std::string& interp) {
-      auto key = std::make_tuple(s, in, out, interp);
-      auto found = sampler_index.find(key);
-      if (found != sampler_index.end()) return found->second;
-      json o = samplers[std::size_t(s)];
-      o["input"] = in;
-      o["output"] = out;
-      o["interpolation"] = interp;
-      out_samplers.push_back(std::move(o));
-      return sampler_index[key] = int(out_samplers.size() - 1);
-    };
-    for (std::size_t c = 0; c < channels.size(); ++c) {
-      json ch = channels[c];
-      const long long s = ch.value("sampler", -1LL);
-      const std::string ctx = "animation " + std::to_string(a) + " channel " + std::to_string(c);
-      if (src.skipped_channel[a][c]) {
-        const json& old = samplers[std::size_t(s)];
-        auto remap = [&](const char* k) {
-          long long i = old.value(k, -1LL);
-          return i >= 0 && std::size_t(i) < accessor_map.size() ? accessor_map[std::size_t(i)] : -1;
-        };
-        ch["sampler"] = sampler(s, remap("input"), remap("output"),
-                                old.value("interpolation", std::string("LINEAR")));
-        out_channels.push_back(std::move(ch));
-        continue;
-      }
-      auto rot = std::find_if(da.rotations.begin(), da.rotations.end(),
-                              [&](const RotationChannel& r) { return r.channel == int(c); });
-      if (rot != da.rotations.end()) {
-        if (rot->remove) continue;
-        const int in = add_times(rot->track.times, ctx);
-        const int out = add_rotation_output(*rot, ctx);
-        ch["sampler"] = sampler(s, in, out, to_string(rot->track.interpolation));
-        out_channels.push_back(std::move(ch));
-        continue;
-      }
-      auto info = std::find_if(da.channels.begin(), da.channels.end(),
-                               [&](const ChannelInfo& i) { return i.channel == int(c); });
-      if (info == da.channels.end()) internal(ctx + " is missing from the document");
-      const int in = add_times(src.sampler_times[a][std::size_t(s)], ctx);
-      const int out = copy_output(info->output_accessor, ctx);
-      ch["sampler"] = sampler(s, in, out, to_string(info->interpolation));
-      out_channels.push_back(std::move(ch));
-    }
-    if (out_channels.empty()) continue;  // an animation needs a channel: drop it
-    anim["channels"] = std::move(out_channels);
-    anim["samplers"] = std::move(out_samplers);
-    kept.push_back(std::move(anim));
+    if (rebuild_animation(a, anim)) kept.push_back(std::move(anim));
   }
   if (kept.empty())
     plan.j.erase("animations");
@@ -454,6 +474,73 @@ std::string lower_extension(const fs::path& p) {
   return ext;
 }
 
+void write_glb(const Document& doc, const fs::path& out, const fs::path& dir,
+               const std::string& name, const WriteOptions& options) {
+  Transaction tx;
+  tx.out_name = name;
+  Plan plan = make_plan(doc, Target::Glb, name, options);
+  // Header and JSON, the buffer's pieces as they are, its padding: never one more copy.
+  detail::GlbFrame frame;
+  try {
+    frame = detail::glb_frame(dump(plan.j, -1, name), plan.bin.size(), !plan.bin.empty());
+  } catch (const detail::GlbError& e) {
+    throw OutputError(name + ": " + e.what());
+  }
+  const std::uint8_t zeros[4] = {0, 0, 0, 0};
+  std::vector<std::span<const std::uint8_t>> pieces = {frame.head};
+  pieces.insert(pieces.end(), plan.bin.parts().begin(), plan.bin.parts().end());
+  pieces.push_back({zeros, frame.tail_zeros});
+  // Files the GLB could not embed (images of unknown type) go beside it.
+  std::error_code ec;
+  for (const FileCopy& c : plan.copies) {
+    const fs::path to = dir / uri_decode(c.uri);
+    if (fs::exists(to, ec) && fs::equivalent(to, c.from, ec)) continue;
+    fs::create_directories(to.parent_path(), ec);
+    tx.add(to, read_file(c.from, name));
+  }
+  tx.add(out, pieces);
+  tx.commit();
+}
+
+// The external files of a .gltf, placed in `dir` beside it.
+void add_copies(Plan& plan, const fs::path& dir, const std::string& name, Transaction& tx) {
+  std::error_code ec;
+  for (FileCopy& c : plan.copies) {
+    fs::path rel = fs::path(uri_decode(c.uri)).lexically_normal();
+    if (rel.is_absolute() || rel.empty() || *rel.begin() == "..") {
+      // A URI that leaves the folder: put the file beside the output instead.
+      rel = rel.filename();
+      const std::string new_uri = detail::uri_encode(rel.string());
+      for (const char* key : {"images", "buffers"})
+        if (json* arr = find_path(plan.j, {key}); arr && arr->is_array())
+          for (json& o : *arr)
+            if (o.is_object() && o.value("uri", std::string()) == c.uri) o["uri"] = new_uri;
+      c.uri = new_uri;
+    }
+    const fs::path to = dir / rel;
+    if (fs::exists(to, ec) && fs::equivalent(to, c.from, ec)) continue;  // already there
+    fs::create_directories(to.parent_path(), ec);
+    tx.add(to, read_file(c.from, name));
+  }
+}
+
+void write_gltf(const Document& doc, const fs::path& out, const fs::path& dir,
+                const std::string& name, const WriteOptions& options) {
+  Transaction tx;
+  tx.out_name = name;
+  Plan plan = make_plan(doc, Target::Gltf, name, options);
+  fs::path bin_path = out;
+  bin_path.replace_extension(".bin");
+  if (plan.j.contains("buffers") && !plan.bin.empty())
+    plan.j["buffers"][0]["uri"] = detail::uri_encode(bin_path.filename().string());
+  add_copies(plan, dir, name, tx);
+  if (!plan.bin.empty()) tx.add(bin_path, plan.bin.parts());
+  const std::string text = dump(plan.j, 2, name);
+  tx.add(out, std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(text.data()),
+                                            text.size()));
+  tx.commit();
+}
+
 }  // namespace
 
 std::vector<std::uint8_t> write_glb_to_memory(const Document& doc, const WriteOptions& options) {
@@ -475,61 +562,10 @@ void write(const Document& doc, const fs::path& out, const WriteOptions& options
   if (!fs::is_directory(dir, ec))
     throw OutputError(name + ": the folder " + dir.string() + " does not exist");
   if (fs::is_directory(out, ec)) throw OutputError(name + ": is a folder");
-
-  Transaction tx;
-  tx.out_name = name;
-  if (ext == ".glb") {
-    Plan plan = make_plan(doc, Target::Glb, name, options);
-    // Header and JSON, the buffer's pieces as they are, its padding: never one more copy.
-    detail::GlbFrame frame;
-    try {
-      frame = detail::glb_frame(dump(plan.j, -1, name), plan.bin.size(), !plan.bin.empty());
-    } catch (const detail::GlbError& e) {
-      throw OutputError(name + ": " + e.what());
-    }
-    const std::uint8_t zeros[4] = {0, 0, 0, 0};
-    std::vector<std::span<const std::uint8_t>> pieces = {frame.head};
-    pieces.insert(pieces.end(), plan.bin.parts().begin(), plan.bin.parts().end());
-    pieces.push_back({zeros, frame.tail_zeros});
-    // Files the GLB could not embed (images of unknown type) go beside it.
-    for (const FileCopy& c : plan.copies) {
-      const fs::path to = dir / uri_decode(c.uri);
-      if (fs::exists(to, ec) && fs::equivalent(to, c.from, ec)) continue;
-      fs::create_directories(to.parent_path(), ec);
-      tx.add(to, read_file(c.from, name));
-    }
-    tx.add(out, pieces);
-    tx.commit();
-    return;
-  }
-
-  Plan plan = make_plan(doc, Target::Gltf, name, options);
-  fs::path bin_path = out;
-  bin_path.replace_extension(".bin");
-  if (plan.j.contains("buffers") && !plan.bin.empty())
-    plan.j["buffers"][0]["uri"] = detail::uri_encode(bin_path.filename().string());
-  for (FileCopy& c : plan.copies) {
-    fs::path rel = fs::path(uri_decode(c.uri)).lexically_normal();
-    if (rel.is_absolute() || rel.empty() || *rel.begin() == "..") {
-      // A URI that leaves the folder: put the file beside the output instead.
-      rel = rel.filename();
-      const std::string new_uri = detail::uri_encode(rel.string());
-      for (const char* key : {"images", "buffers"})
-        if (json* arr = find_path(plan.j, {key}); arr && arr->is_array())
-          for (json& o : *arr)
-            if (o.is_object() && o.value("uri", std::string()) == c.uri) o["uri"] = new_uri;
-      c.uri = new_uri;
-    }
-    const fs::path to = dir / rel;
-    if (fs::exists(to, ec) && fs::equivalent(to, c.from, ec)) continue;  // already there
-    fs::create_directories(to.parent_path(), ec);
-    tx.add(to, read_file(c.from, name));
-  }
-  if (!plan.bin.empty()) tx.add(bin_path, plan.bin.parts());
-  const std::string text = dump(plan.j, 2, name);
-  tx.add(out, std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(text.data()),
-                                            text.size()));
-  tx.commit();
+  if (ext == ".glb")
+    write_glb(doc, out, dir, name, options);
+  else
+    write_gltf(doc, out, dir, name, options);
 }
 
 }  // namespace rotclean

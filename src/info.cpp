@@ -154,6 +154,59 @@ std::string plural(std::size_t n, const char* word) {
 
 const Path kPaths[] = {Path::Rotation, Path::Translation, Path::Scale, Path::Weights};
 
+nlohmann::json skins_json(const Document& doc) {
+  nlohmann::json skins = nlohmann::json::array();
+  for (std::size_t i = 0; i < doc.skins.size(); ++i)
+    skins.push_back(
+        {{"index", i}, {"name", doc.skins[i].name}, {"joints", doc.skins[i].joints.size()}});
+  return skins;
+}
+
+nlohmann::json channel_json(const Document& doc, const ChannelInfo& c,
+                            const AnimationSummary& sum) {
+  const bool in_range = c.node >= 0 && static_cast<std::size_t>(c.node) < doc.nodes.size();
+  nlohmann::json cj = {{"channel", c.channel},
+                       {"node", c.node},
+                       {"node_name", in_range ? doc.nodes[std::size_t(c.node)].name : ""},
+                       {"joint", in_range && doc.nodes[std::size_t(c.node)].is_joint},
+                       {"path", to_string(c.path)},
+                       {"pointer", c.pointer},
+                       {"interpolation", to_string(c.interpolation)},
+                       {"keys", c.keys},
+                       {"component_type", component_name(c.component_type)},
+                       {"normalized", c.normalized}};
+  auto it = sum.per_channel.find(c.channel);
+  if (c.path == Path::Rotation && it != sum.per_channel.end()) {
+    cj["sign_flips"] = it->second.first;
+    cj["non_unit_keys"] = it->second.second;
+  }
+  return cj;
+}
+
+nlohmann::json animation_json(const Document& doc, std::size_t i, const AnimationSummary& sum) {
+  const Animation& a = doc.animations[i];
+  nlohmann::json paths = nlohmann::json::object();
+  for (const auto& [path, p] : sum.paths)
+    paths[to_string(path)] = {{"channels", p.channels},
+                              {"pointer_channels", p.pointer_channels},
+                              {"keys", p.keys},
+                              {"interpolations", p.interpolations},
+                              {"component_types", p.component_types}};
+  nlohmann::json channels = nlohmann::json::array();
+  for (const ChannelInfo& c : a.channels) channels.push_back(channel_json(doc, c, sum));
+  return {{"index", i},
+          {"name", a.name},
+          {"start", a.start},
+          {"end", a.end},
+          {"duration", a.end - a.start},
+          {"key_rate_hz", sum.rate.hz > 0.0 ? nlohmann::json(sum.rate.hz) : nullptr},
+          {"uniform", sum.rate.uniform},
+          {"paths", paths},
+          {"sign_flips", sum.sign_flips},
+          {"non_unit_keys", sum.non_unit},
+          {"channels", channels}};
+}
+
 }  // namespace
 
 std::string info_text(const Document& doc) {
@@ -206,57 +259,15 @@ std::string info_json(const Document& doc) {
   nlohmann::json j;
   j["file"] = doc.path.string();
   j["nodes"] = doc.nodes.size();
-  nlohmann::json skins = nlohmann::json::array();
-  for (std::size_t i = 0; i < doc.skins.size(); ++i)
-    skins.push_back(
-        {{"index", i}, {"name", doc.skins[i].name}, {"joints", doc.skins[i].joints.size()}});
-  j["skins"] = skins;
+  j["skins"] = skins_json(doc);
   nlohmann::json anims = nlohmann::json::array();
   std::size_t total_flips = 0, total_non_unit = 0, total_channels = 0;
   for (std::size_t i = 0; i < doc.animations.size(); ++i) {
-    const Animation& a = doc.animations[i];
-    const AnimationSummary sum = summarize(a);
-    nlohmann::json paths = nlohmann::json::object();
-    for (const auto& [path, p] : sum.paths)
-      paths[to_string(path)] = {{"channels", p.channels},
-                                {"pointer_channels", p.pointer_channels},
-                                {"keys", p.keys},
-                                {"interpolations", p.interpolations},
-                                {"component_types", p.component_types}};
-    nlohmann::json channels = nlohmann::json::array();
-    for (const ChannelInfo& c : a.channels) {
-      const bool in_range = c.node >= 0 && static_cast<std::size_t>(c.node) < doc.nodes.size();
-      nlohmann::json cj = {{"channel", c.channel},
-                           {"node", c.node},
-                           {"node_name", in_range ? doc.nodes[std::size_t(c.node)].name : ""},
-                           {"joint", in_range && doc.nodes[std::size_t(c.node)].is_joint},
-                           {"path", to_string(c.path)},
-                           {"pointer", c.pointer},
-                           {"interpolation", to_string(c.interpolation)},
-                           {"keys", c.keys},
-                           {"component_type", component_name(c.component_type)},
-                           {"normalized", c.normalized}};
-      auto it = sum.per_channel.find(c.channel);
-      if (c.path == Path::Rotation && it != sum.per_channel.end()) {
-        cj["sign_flips"] = it->second.first;
-        cj["non_unit_keys"] = it->second.second;
-      }
-      channels.push_back(cj);
-    }
+    const AnimationSummary sum = summarize(doc.animations[i]);
     total_flips += sum.sign_flips;
     total_non_unit += sum.non_unit;
-    total_channels += a.channels.size();
-    anims.push_back({{"index", i},
-                     {"name", a.name},
-                     {"start", a.start},
-                     {"end", a.end},
-                     {"duration", a.end - a.start},
-                     {"key_rate_hz", sum.rate.hz > 0.0 ? nlohmann::json(sum.rate.hz) : nullptr},
-                     {"uniform", sum.rate.uniform},
-                     {"paths", paths},
-                     {"sign_flips", sum.sign_flips},
-                     {"non_unit_keys", sum.non_unit},
-                     {"channels", channels}});
+    total_channels += doc.animations[i].channels.size();
+    anims.push_back(animation_json(doc, i, sum));
   }
   j["animations"] = anims;
   j["totals"] = {{"animations", doc.animations.size()},

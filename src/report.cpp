@@ -82,6 +82,91 @@ std::string storage_label(const ChannelReport& c) {
 
 constexpr std::size_t kMaxRows = 10;
 
+// Worst first when the table would be long; otherwise source order reads best.
+std::vector<const ChannelReport*> table_order(const AnimationReport& a) {
+  std::vector<const ChannelReport*> rows;
+  for (const ChannelReport& c : a.channels) rows.push_back(&c);
+  if (rows.size() > kMaxRows)
+    std::stable_sort(rows.begin(), rows.end(), [](const ChannelReport* x, const ChannelReport* y) {
+      if (x->max_object_mm != y->max_object_mm) return x->max_object_mm > y->max_object_mm;
+      return x->max_angle_deg > y->max_angle_deg;
+    });
+  return rows;
+}
+
+std::vector<std::string> table_row(const ChannelReport& c) {
+  return {std::to_string(c.channel) + (c.pointer ? " ptr" : ""),
+          node_label(c),
+          interp_label(c),
+          std::to_string(c.keys_in),
+          std::to_string(c.keys_out),
+          storage_label(c),
+          std::to_string(c.flips_fixed),
+          std::to_string(c.normalized),
+          std::to_string(c.bytes_in) + ">" + std::to_string(c.bytes_out),
+          format("%.5f", c.max_angle_deg),
+          format("%.4f", c.max_object_mm)};
+}
+
+// The cells in aligned columns, one line per row.
+std::string aligned(const std::vector<std::vector<std::string>>& cells) {
+  std::vector<std::size_t> width(cells.front().size(), 0);
+  for (const auto& row : cells)
+    for (std::size_t k = 0; k < row.size(); ++k) width[k] = std::max(width[k], row[k].size());
+  std::string s;
+  for (const auto& row : cells) {
+    std::string line = " ";
+    for (std::size_t k = 0; k < row.size(); ++k) {
+      const bool numeric = k != 1 && k != 2 && k != 5;  // names and labels left-aligned
+      line += ' ';
+      line += pad(row[k], width[k], numeric);
+    }
+    while (!line.empty() && line.back() == ' ') line.pop_back();
+    s += line + "\n";
+  }
+  return s;
+}
+
+// The animation's line and the table of its channels.
+std::string animation_table(const AnimationReport& a) {
+  std::string s = "animation " + std::to_string(a.index);
+  if (!a.name.empty()) s += " \"" + a.name + "\"";
+  s += ": " + format("%.3f", a.duration) + " s, " + std::to_string(a.channels.size()) +
+       " rotation channel" + (a.channels.size() == 1 ? "" : "s") + "\n";
+  if (a.channels.empty()) return s;
+
+  const std::vector<const ChannelReport*> rows = table_order(a);
+  const std::size_t shown = std::min(rows.size(), kMaxRows);
+  std::vector<std::vector<std::string>> cells;
+  cells.push_back({"channel", "node", "interp", "keys in", "out", "stored", "flips", "norm",
+                   "bytes", "max deg", "max mm"});
+  for (std::size_t i = 0; i < shown; ++i) cells.push_back(table_row(*rows[i]));
+  s += aligned(cells);
+  if (rows.size() > shown)
+    s += "  ... " + std::to_string(rows.size() - shown) + " more (see --report)\n";
+  if (std::any_of(a.channels.begin(), a.channels.end(),
+                  [](const ChannelReport& c) { return c.pointer; }))
+    s += "  ptr: the channel animates the rotation through KHR_animation_pointer\n";
+  return s;
+}
+
+std::string totals_line(const CleanReport& r) {
+  const Totals& t = r.totals;
+  return "total: " + std::to_string(t.animations) + " animation" + (t.animations == 1 ? "" : "s") +
+         ", " + std::to_string(t.channels) + " rotation channel" + (t.channels == 1 ? "" : "s") +
+         ", keys " + std::to_string(t.keys_in) + " -> " + std::to_string(t.keys_out) + ", " +
+         std::to_string(t.flips_fixed) + " flips fixed, " + std::to_string(t.normalized) +
+         " normalized, max " + format("%.5f", t.max_angle_deg) + " deg, " +
+         format("%.4f", t.max_object_mm) + " mm; rotation data " +
+         std::to_string(t.rotation_bytes_in) + " -> " + std::to_string(t.rotation_bytes_out) +
+         " bytes" + (r.options.write.meshopt ? " before meshopt compression" : "") +
+         (t.rotation_bytes_in > 0
+              ? " (" + format("%.1f", 100.0 * ratio(t.rotation_bytes_out, t.rotation_bytes_in)) +
+                    " %)"
+              : std::string()) +
+         "\n";
+}
+
 }  // namespace
 
 std::string report_json(const CleanReport& r) {
@@ -142,70 +227,9 @@ std::string report_table(const CleanReport& r) {
   std::string s = r.input;
   if (!r.output.empty()) s += " -> " + r.output;
   s += "  (" + format("%.2f", r.seconds) + " s)\n";
-  const std::vector<std::string> head = {"channel", "node", "interp", "keys in", "out",   "stored",
-                                         "flips",   "norm", "bytes",  "max deg", "max mm"};
-  for (const AnimationReport& a : r.animations) {
-    s += "animation " + std::to_string(a.index);
-    if (!a.name.empty()) s += " \"" + a.name + "\"";
-    s += ": " + format("%.3f", a.duration) + " s, " + std::to_string(a.channels.size()) +
-         " rotation channel" + (a.channels.size() == 1 ? "" : "s") + "\n";
-    if (a.channels.empty()) continue;
-
-    // Worst first when the table would be long; otherwise source order reads best.
-    std::vector<const ChannelReport*> rows;
-    for (const ChannelReport& c : a.channels) rows.push_back(&c);
-    if (rows.size() > kMaxRows)
-      std::stable_sort(rows.begin(), rows.end(),
-                       [](const ChannelReport* x, const ChannelReport* y) {
-                         if (x->max_object_mm != y->max_object_mm)
-                           return x->max_object_mm > y->max_object_mm;
-                         return x->max_angle_deg > y->max_angle_deg;
-                       });
-    const std::size_t shown = std::min(rows.size(), kMaxRows);
-
-    std::vector<std::vector<std::string>> cells;
-    cells.push_back(head);
-    for (std::size_t i = 0; i < shown; ++i) {
-      const ChannelReport& c = *rows[i];
-      cells.push_back({std::to_string(c.channel) + (c.pointer ? " ptr" : ""), node_label(c),
-                       interp_label(c), std::to_string(c.keys_in), std::to_string(c.keys_out),
-                       storage_label(c), std::to_string(c.flips_fixed),
-                       std::to_string(c.normalized),
-                       std::to_string(c.bytes_in) + ">" + std::to_string(c.bytes_out),
-                       format("%.5f", c.max_angle_deg), format("%.4f", c.max_object_mm)});
-    }
-    std::vector<std::size_t> width(head.size(), 0);
-    for (const auto& row : cells)
-      for (std::size_t k = 0; k < row.size(); ++k) width[k] = std::max(width[k], row[k].size());
-    for (const auto& row : cells) {
-      std::string line = " ";
-      for (std::size_t k = 0; k < row.size(); ++k) {
-        const bool numeric = k != 1 && k != 2 && k != 5;  // names and labels left-aligned
-        line += " " + pad(row[k], width[k], numeric);
-      }
-      while (!line.empty() && line.back() == ' ') line.pop_back();
-      s += line + "\n";
-    }
-    if (rows.size() > shown)
-      s += "  ... " + std::to_string(rows.size() - shown) + " more (see --report)\n";
-    if (std::any_of(a.channels.begin(), a.channels.end(),
-                    [](const ChannelReport& c) { return c.pointer; }))
-      s += "  ptr: the channel animates the rotation through KHR_animation_pointer\n";
-  }
+  for (const AnimationReport& a : r.animations) s += animation_table(a);
+  s += totals_line(r);
   const Totals& t = r.totals;
-  s +=
-      "total: " + std::to_string(t.animations) + " animation" + (t.animations == 1 ? "" : "s") +
-      ", " + std::to_string(t.channels) + " rotation channel" + (t.channels == 1 ? "" : "s") +
-      ", keys " + std::to_string(t.keys_in) + " -> " + std::to_string(t.keys_out) + ", " +
-      std::to_string(t.flips_fixed) + " flips fixed, " + std::to_string(t.normalized) +
-      " normalized, max " + format("%.5f", t.max_angle_deg) + " deg, " +
-      format("%.4f", t.max_object_mm) + " mm; rotation data " +
-      std::to_string(t.rotation_bytes_in) + " -> " + std::to_string(t.rotation_bytes_out) +
-      " bytes" + (r.options.write.meshopt ? " before meshopt compression" : "") +
-      (t.rotation_bytes_in > 0
-           ? " (" + format("%.1f", 100.0 * ratio(t.rotation_bytes_out, t.rotation_bytes_in)) + " %)"
-           : std::string()) +
-      "\n";
   if (compresses(r.options))
     s += "budget: " + format("%g", r.options.max_error_mm) + " mm for the " +
          to_string(r.options.player) + " player" +
