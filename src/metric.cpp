@@ -319,6 +319,34 @@ std::vector<char> with_ancestors(const Skeleton& skeleton, std::span<const char>
   return active;
 }
 
+// The blocks' results merged in time order: maxima (first time on ties) and sums come out the
+// same whatever the number of jobs (sums up to their rounding).
+std::vector<NodeError> merge_blocks(const std::vector<BlockResult>& parts,
+                                    const std::vector<bool>& has_rotation, std::size_t grid_size) {
+  const std::size_t n = has_rotation.size();
+  std::vector<NodeError> errors(n);
+  std::vector<double> angle_sum(n, 0.0);
+  std::vector<float> worst_angle_time(n, 0.0f);
+  for (const BlockResult& part : parts)
+    for (std::size_t j = 0; j < n; ++j) {
+      const NodeError& e = part.errors[j];
+      if (e.max_object_mm > errors[j].max_object_mm) {
+        errors[j].max_object_mm = e.max_object_mm;
+        errors[j].worst_time = e.worst_time;
+      }
+      if (e.max_angle_deg > errors[j].max_angle_deg) {
+        errors[j].max_angle_deg = e.max_angle_deg;
+        worst_angle_time[j] = part.worst_angle_time[j];
+      }
+      angle_sum[j] += part.angle_sum[j];
+    }
+  for (std::size_t j = 0; j < n; ++j) {
+    if (has_rotation[j] && grid_size > 0) errors[j].mean_angle_deg = angle_sum[j] / grid_size;
+    if (errors[j].max_object_mm == 0.0) errors[j].worst_time = worst_angle_time[j];
+  }
+  return errors;
+}
+
 }  // namespace
 
 std::vector<NodeError> detail::measure_worst(const Skeleton& skeleton, const Animation& anim,
@@ -357,34 +385,13 @@ std::vector<NodeError> detail::measure_worst(const Skeleton& skeleton, const Ani
         m.play_differs[p] = 1;
       }
   }
-  // Blocks of the grid in time order, merged in that order: maxima (first time on ties) and
-  // sums come out the same whatever the number of jobs (sums up to their rounding).
+  // Blocks of the grid in time order, merged in that order (merge_blocks).
   const std::size_t blocks = detail::block_count(grid.size(), options.jobs, 512);
   std::vector<BlockResult> parts(blocks);
   detail::parallel_blocks(grid.size(), blocks, [&](std::size_t b, std::size_t lo, std::size_t hi) {
     parts[b] = m.run(std::span<const float>(grid).subspan(lo, hi - lo));
   });
-  std::vector<NodeError> errors(n);
-  std::vector<double> angle_sum(n, 0.0);
-  std::vector<float> worst_angle_time(n, 0.0f);
-  for (const BlockResult& part : parts)
-    for (std::size_t j = 0; j < n; ++j) {
-      const NodeError& e = part.errors[j];
-      if (e.max_object_mm > errors[j].max_object_mm) {
-        errors[j].max_object_mm = e.max_object_mm;
-        errors[j].worst_time = e.worst_time;
-      }
-      if (e.max_angle_deg > errors[j].max_angle_deg) {
-        errors[j].max_angle_deg = e.max_angle_deg;
-        worst_angle_time[j] = part.worst_angle_time[j];
-      }
-      angle_sum[j] += part.angle_sum[j];
-    }
-  for (std::size_t j = 0; j < n; ++j) {
-    if (has_rotation[j] && !grid.empty()) errors[j].mean_angle_deg = angle_sum[j] / grid.size();
-    if (errors[j].max_object_mm == 0.0) errors[j].worst_time = worst_angle_time[j];
-  }
-  return errors;
+  return merge_blocks(parts, has_rotation, grid.size());
 }
 
 std::vector<NodeError> measure(const Skeleton& skeleton, const Animation& anim,
