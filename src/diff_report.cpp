@@ -5,6 +5,7 @@
 #include <sstream>
 #include <string>
 
+#include "diff_rank.hpp"
 #include "rotclean/diff.hpp"
 
 namespace rotclean {
@@ -163,42 +164,19 @@ void per_animation_rows(std::ostringstream& o, const DiffResult& r) {
   }
 }
 
-struct JointRow {
-  std::size_t a, c;
-  double mm, deg;
-};
+using detail::rank_joints;
+using detail::RankedJoint;
 
-// Every (animation, channel), ranked by its worst comparison.
-std::vector<JointRow> rank_joints(const DiffResult& r) {
-  std::vector<JointRow> rows;
-  for (std::size_t a = 0; a < r.animations.size(); ++a) {
-    const AnimationDiff& ad = r.animations[a];
-    if (ad.modes.empty()) continue;
-    for (std::size_t c = 0; c < ad.modes[0].channels.size(); ++c) {
-      JointRow row{a, c, 0.0, 0.0};
-      for (const ModeDiff& md : ad.modes) {
-        row.mm = std::max(row.mm, md.channels[c].max_object_mm);
-        row.deg = std::max(row.deg, md.channels[c].max_angle_deg);
-      }
-      rows.push_back(row);
-    }
-  }
-  std::stable_sort(rows.begin(), rows.end(), [](const JointRow& x, const JointRow& y) {
-    return x.mm != y.mm ? x.mm > y.mm : x.deg > y.deg;
-  });
-  return rows;
-}
-
-const std::string& row_node_name(const DiffResult& r, const JointRow& row) {
-  return r.animations[row.a].modes[0].channels[row.c].node_name;
+const std::string& row_node_name(const DiffResult& r, const RankedJoint& row) {
+  return r.animations[row.animation].modes[0].channels[row.channel].node_name;
 }
 
 // Worst joints first, the `shown` first rows of `rows`.
 void worst_joints_rows(std::ostringstream& o, const DiffResult& r,
-                       const std::vector<JointRow>& rows, std::size_t shown) {
+                       const std::vector<RankedJoint>& rows, std::size_t shown) {
   std::size_t anim_w = 9, node_w = 4;
   for (std::size_t i = 0; i < shown; ++i) {
-    anim_w = std::max(anim_w, anim_label(r.animations[rows[i].a]).size());
+    anim_w = std::max(anim_w, anim_label(r.animations[rows[i].animation]).size());
     node_w = std::max(node_w, row_node_name(r, rows[i]).size());
   }
   anim_w = std::min<std::size_t>(anim_w, 20);
@@ -214,10 +192,10 @@ void worst_joints_rows(std::ostringstream& o, const DiffResult& r,
   }
   o << "\n";
   for (std::size_t i = 0; i < shown; ++i) {
-    const AnimationDiff& ad = r.animations[rows[i].a];
+    const AnimationDiff& ad = r.animations[rows[i].animation];
     o << pad(anim_label(ad), anim_w) << "  " << pad(row_node_name(r, rows[i]), node_w);
     for (const ModeDiff& md : ad.modes) {
-      const ChannelDiff& c = md.channels[rows[i].c];
+      const ChannelDiff& c = md.channels[rows[i].channel];
       o << "  " << pad(fixed(c.max_angle_deg), 10, true) << pad(fixed(c.max_object_mm), 9, true);
       if (with_time) o << pad(fixed(c.worst_time, 2), 8, true);
     }
@@ -226,7 +204,7 @@ void worst_joints_rows(std::ostringstream& o, const DiffResult& r,
 }
 
 void worst_joints(std::ostringstream& o, const DiffResult& r, int top) {
-  const std::vector<JointRow> rows = rank_joints(r);
+  const std::vector<RankedJoint> rows = rank_joints(r);
   const std::size_t shown = std::min(rows.size(), std::size_t(std::max(top, 0)));
   if (shown > 0) worst_joints_rows(o, r, rows, shown);
 }
@@ -307,6 +285,27 @@ std::string diff_table(const DiffResult& r, int top) {
   if (r.animations.size() > 1) per_animation_rows(o, r);
   worst_joints(o, r, top);
   return o.str();
+}
+
+std::vector<RankedJoint> detail::rank_joints(const DiffResult& r) {
+  std::vector<RankedJoint> rows;
+  for (std::size_t a = 0; a < r.animations.size(); ++a) {
+    const AnimationDiff& ad = r.animations[a];
+    if (ad.modes.empty()) continue;
+    for (std::size_t c = 0; c < ad.modes[0].channels.size(); ++c) {
+      RankedJoint row{a, c, -1.0, 0.0, 0};
+      for (std::size_t m = 0; m < ad.modes.size(); ++m) {
+        const ChannelDiff& ch = ad.modes[m].channels[c];
+        if (ch.max_object_mm > row.mm) row.mm = ch.max_object_mm, row.mode = m;
+        row.deg = std::max(row.deg, ch.max_angle_deg);
+      }
+      rows.push_back(row);
+    }
+  }
+  std::stable_sort(rows.begin(), rows.end(), [](const RankedJoint& x, const RankedJoint& y) {
+    return x.mm != y.mm ? x.mm > y.mm : x.deg > y.deg;
+  });
+  return rows;
 }
 
 }  // namespace rotclean

@@ -11,6 +11,7 @@
 #include <optional>
 #include <sstream>
 
+#include "diff_rank.hpp"
 #include "svg_draw.hpp"
 
 namespace rotclean {
@@ -58,32 +59,8 @@ void series_line(std::ostringstream& o, const Axes& a, const std::vector<float>&
   o << "'/>\n";
 }
 
-struct Ranked {
-  std::size_t animation, channel;
-  double mm, deg;
-  std::size_t mode;  // the comparison with the largest mm
-};
-
-std::vector<Ranked> rank_joints(const DiffResult& r) {
-  std::vector<Ranked> rows;
-  for (std::size_t a = 0; a < r.animations.size(); ++a) {
-    const AnimationDiff& ad = r.animations[a];
-    if (ad.modes.empty()) continue;
-    for (std::size_t c = 0; c < ad.modes[0].channels.size(); ++c) {
-      Ranked row{a, c, -1.0, 0.0, 0};
-      for (std::size_t m = 0; m < ad.modes.size(); ++m) {
-        const ChannelDiff& ch = ad.modes[m].channels[c];
-        if (ch.max_object_mm > row.mm) row.mm = ch.max_object_mm, row.mode = m;
-        row.deg = std::max(row.deg, ch.max_angle_deg);
-      }
-      rows.push_back(row);
-    }
-  }
-  std::stable_sort(rows.begin(), rows.end(), [](const Ranked& x, const Ranked& y) {
-    return x.mm != y.mm ? x.mm > y.mm : x.deg > y.deg;
-  });
-  return rows;
-}
+using detail::rank_joints;
+using Ranked = detail::RankedJoint;
 
 std::string anim_label(const AnimationDiff& a) {
   return a.name.empty() ? "animation #" + std::to_string(a.index) : a.name;
