@@ -173,7 +173,7 @@ bool within(const std::vector<double>& measured, const std::vector<double>& boun
 
 RefinedBudget refine_budget(const Skeleton& skeleton, const BudgetOptions& options,
                             const EvaluateBudget& evaluate, double max_scale, int bisections,
-                            double target) {
+                            double target, const WorthBisecting& worth_bisecting) {
   const std::size_t n = skeleton.parent.size();
   const std::vector<double> bound = node_bounds_m(n, options);
   BudgetOptions sure = options;
@@ -208,6 +208,7 @@ RefinedBudget refine_budget(const Skeleton& skeleton, const BudgetOptions& optio
     good = s;
   }
   for (int i = 0; bad > 0.0 && i < bisections; ++i) {
+    if (worth_bisecting && !worth_bisecting()) break;
     const double mid = std::sqrt(good * bad);
     if (passes(mid)) {
       good = mid;

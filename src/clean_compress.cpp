@@ -1,8 +1,9 @@
 // The compression stage of `clean` (see clean_compress.hpp): how one animation's budget is
 // spent. Per-track compression is clean_tracks.cpp's; here, per animation:
 //   1. the guaranteed split turns the model-space bounds into a local angle tolerance per node;
-//   2. refine_budget loosens all tolerances by one factor while the full pose holds, and loosen
-//      goes on node by node where a subtree has slack (a pass);
+//   2. refine_budget loosens all tolerances by one factor while the full pose holds (bisecting
+//      only while the interval could still save bytes), and loosen goes on node by node where
+//      a subtree has slack and the looser tracks store less (a pass);
 //   3. a second pass weighs down the nodes whose error buys no bytes, and the smaller pass is
 //      kept; greedy promotions then double single tracks' tolerances where that saves bytes,
 //      and float tracks just under the integer step are rescued (given the tolerance their
@@ -32,6 +33,12 @@ namespace {
 
 constexpr double kTarget = 0.95;       // refinement keeps the full pose within 95 % of a bound
 constexpr double kFinalGridHz = 1000;  // the final check also samples on a 1 kHz grid
+constexpr double kMaxScale = 64.0;     // refine_budget's common scale: doubled up to this
+constexpr int kBisections = 3;         // then bisected at most this often
+// ... while the interval could still save this share of the stored bytes (the passing end's
+// bytes less the failing end's: on dense noisy capture every key stays and the ends differ by
+// a few bytes, and each bisection step costs a full evaluation).
+constexpr double kBisectGain = 0.005;
 constexpr int kTightenRounds = 4;
 constexpr int kLoosenRounds = 2;
 constexpr std::size_t kPromotions = 4;
@@ -69,6 +76,25 @@ bool within(const std::vector<double>& measured, const std::vector<double>& boun
   return true;
 }
 
+// Rotation bytes the candidates store as the writer does: each distinct output and each distinct
+// time input once (meshopt's compression aside).
+std::size_t stored_bytes(const std::vector<Candidate>& cands) {
+  ContentSet inputs, outputs;
+  std::size_t bytes = 0;
+  for (const Candidate& c : cands) {
+    if (c.dropped) continue;
+    const std::size_t keys = c.write.times.size();
+    const std::string header = std::to_string(int(c.encoding)) + "/" +
+                               std::to_string(c.meshopt_bits) + "/" +
+                               std::to_string(int(c.write.interpolation));
+    if (outputs.insert(header, {bytes_of(c.write.values), bytes_of(c.write.in_tangents),
+                                bytes_of(c.write.out_tangents)}))
+      bytes += candidate_bytes(c) - 4 * keys;
+    if (inputs.insert("", {bytes_of(c.write.times), {}, {}})) bytes += 4 * keys;
+  }
+  return bytes;
+}
+
 // Per-node loosening after the common scale: that scale stops at the first node to reach its
 // bound, but a node whose whole subtree still has slack can take more. Each round scales an
 // animated node's chord by (its subtree's smallest bound / measured ratio)^p, evaluates the full
@@ -99,6 +125,9 @@ void loosen(const Skeleton& skeleton, const BudgetOptions& bo, const std::vector
     }
     if (!changed) return;
     std::vector<Candidate> c = comp.run(next);
+    // Bytes only fall as tolerances grow: a looser set that stores no less has nothing to buy,
+    // and a smaller step from the same point would not either.
+    if (stored_bytes(c) >= stored_bytes(cands)) return;
     std::vector<double> m = object_mm(comp.measure(c, 0.0));
     ++evaluations;
     if (!within(m, bound, kTarget)) {
@@ -126,17 +155,28 @@ Pass refine_pass(const Skeleton& skeleton, const BudgetOptions& bo,
   // The refinement's last passing evaluation is the one it keeps: remember its tracks.
   std::vector<Candidate> kept;
   std::vector<double> kept_tols;
+  // Stored bytes of the last evaluation that passed and of the last that failed: the bytes of
+  // any scale between them lie between those (bytes only fall as tolerances grow).
+  std::size_t pass_bytes = 0, fail_bytes = 0;
   EvaluateBudget evaluate = [&](std::span<const NodeTolerance> tols) {
     std::vector<Candidate> c = comp.run(tols);
     std::vector<double> mm = object_mm(comp.measure(c, 0.0));
-    if (within(mm, bound, kTarget)) {
+    const bool holds = within(mm, bound, kTarget);
+    (holds ? pass_bytes : fail_bytes) = stored_bytes(c);
+    if (holds) {
       kept = std::move(c);
       kept_tols.clear();
       for (const NodeTolerance& t : tols) kept_tols.push_back(t.angle_rad);
     }
     return mm;
   };
-  const RefinedBudget refined = refine_budget(skeleton, bo, evaluate);
+  const WorthBisecting worth = [&] {
+    return pass_bytes == 0 || fail_bytes == 0 ||
+           static_cast<double>(pass_bytes - std::min(pass_bytes, fail_bytes)) >
+               kBisectGain * static_cast<double>(pass_bytes);
+  };
+  const RefinedBudget refined =
+      refine_budget(skeleton, bo, evaluate, kMaxScale, kBisections, kTarget, worth);
   Pass pass;
   pass.tols = refined.tolerances;
   pass.scale = refined.scale;
@@ -148,25 +188,6 @@ Pass refine_pass(const Skeleton& skeleton, const BudgetOptions& bo,
   if (!refined.measured_mm.empty())
     loosen(skeleton, bo, bound, comp, refined.measured_mm, pass.tols, pass.cands, pass.evaluations);
   return pass;
-}
-
-// Rotation bytes the candidates store as the writer does: each distinct output and each distinct
-// time input once (meshopt's compression aside).
-std::size_t stored_bytes(const std::vector<Candidate>& cands) {
-  ContentSet inputs, outputs;
-  std::size_t bytes = 0;
-  for (const Candidate& c : cands) {
-    if (c.dropped) continue;
-    const std::size_t keys = c.write.times.size();
-    const std::string header = std::to_string(int(c.encoding)) + "/" +
-                               std::to_string(c.meshopt_bits) + "/" +
-                               std::to_string(int(c.write.interpolation));
-    if (outputs.insert(header, {bytes_of(c.write.values), bytes_of(c.write.in_tangents),
-                                bytes_of(c.write.out_tangents)}))
-      bytes += candidate_bytes(c) - 4 * keys;
-    if (inputs.insert("", {bytes_of(c.write.times), {}, {}})) bytes += 4 * keys;
-  }
-  return bytes;
 }
 
 // Weights for a second split (BudgetOptions::weight): 1/4 for a node whose track stores no more

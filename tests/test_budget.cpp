@@ -261,5 +261,32 @@ TEST(Budget, TightenScalesTheChainOfEveryNodeOverItsBound) {
   EXPECT_EQ(tighten(s, std::vector<double>{0.01, 0.01, 0.01, 0.01}, options, t), 0u);
 }
 
+// The bisection asks before every step whether it could still pay, and stops when told not to:
+// a full pose whose error grows with the scale passes up to 9.5 (0.01 mm per unit of scale,
+// bound 0.1 mm, target 0.95), so doubling passes 2, 4, 8 and fails 16, then bisects.
+TEST(Budget, RefineStopsBisectingWhenItCannotPay) {
+  const Skeleton s = make({-1, 0}, {glm::dvec3(0.0), {0, 0.3, 0}});
+  const BudgetOptions options;
+  const double base = 2.0 * std::sin(0.5 * split_budget(s, options)[1].angle_rad);
+  const EvaluateBudget evaluate = [&](std::span<const NodeTolerance> tol) {
+    const double scale = 2.0 * std::sin(0.5 * tol[1].angle_rad) / base;
+    return std::vector<double>{0.01 * scale, 0.01 * scale};
+  };
+  const RefinedBudget all = refine_budget(s, options, evaluate);
+  EXPECT_EQ(all.evaluations, 7);  // 2, 4, 8, 16, then three bisections
+  EXPECT_GT(all.scale, 8.0);
+  EXPECT_LE(all.scale, 9.5);
+  int asked = 0;
+  const RefinedBudget one = refine_budget(s, options, evaluate, 64.0, 3, 0.95, [&] {
+    return ++asked <= 1;  // one step, then no more
+  });
+  EXPECT_EQ(asked, 2);
+  EXPECT_EQ(one.evaluations, 5);
+  const RefinedBudget none =
+      refine_budget(s, options, evaluate, 64.0, 3, 0.95, [] { return false; });
+  EXPECT_EQ(none.evaluations, 4);
+  EXPECT_NEAR(none.scale, 8.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace rotclean
