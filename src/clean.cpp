@@ -293,8 +293,11 @@ void compress_stage(CleanRun& run, AnimationRun& a, Animation& anim) {
                      std::to_string(span) +
                      " s; the full-pose check samples it at 1 kHz and covers at most 1e8 "
                      "samples (27.8 hours), so it cannot be compressed within a bound");
+  // The cleaned tracks move into the stage, which writes its own back (nothing in it reads
+  // rc.track): a long clip holds one copy of them, not two.
   std::vector<RotationTrack> cleaned;
-  for (const RotationChannel& rc : anim.rotations) cleaned.push_back(rc.track);
+  cleaned.reserve(anim.rotations.size());
+  for (RotationChannel& rc : anim.rotations) cleaned.push_back(std::move(rc.track));
   detail::AnimationOutcome outcome = detail::compress_animation(
       run.skeleton, anim, cleaned, a.reference, a.stored, run.node_errors, run.options);
   a.ar.budget_scale = outcome.budget_scale;

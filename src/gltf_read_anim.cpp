@@ -244,6 +244,11 @@ void fill_track(T& track, Interpolation interp, const std::vector<float>& times,
   track.interpolation = interp;
   track.times = times;
   const bool cubic = interp == Interpolation::CubicSpline;
+  track.values.reserve(times.size());  // exactly: a long clip's keys are most of the memory
+  if (cubic) {
+    track.in_tangents.reserve(times.size());
+    track.out_tangents.reserve(times.size());
+  }
   for (std::size_t k = 0; k < times.size(); ++k) {
     track.values.push_back(get(element(k, 1, interp)));
     if (cubic) {
@@ -303,7 +308,9 @@ void Loader::load_channel(std::size_t a, std::size_t c, const json& jc, Animatio
   if (interp == Interpolation::CubicSpline && times.size() < 2)
     fail(sctx + ": a CUBICSPLINE sampler needs at least 2 keyframes, input accessor " +
          std::to_string(sampler.input) + " has " + std::to_string(times.size()));
-  src.sampler_times[a][s] = times;
+  // The writer copies the times of samplers it keeps as they are (rotation samplers are
+  // written from their cleaned tracks, so a copy of their times would only cost memory).
+  if (ch->path != Path::Rotation) src.sampler_times[a][s] = times;
   detail::AccessorDesc d;
   const std::vector<float> v =
       read_output(*ch, interp, sampler.output, times.size(), sctx, cctx, d);

@@ -28,7 +28,8 @@ struct SourceFile {
   // load (tinygltf holds a 1-byte stand-in); only compressed views refer to such buffers.
   std::vector<bool> placeholder_buffers;
   // Per animation, per sampler: its input times as read and repaired (strictly increasing);
-  // empty for samplers that only skipped channels use.
+  // empty for rotation samplers (written from their tracks) and for samplers that only skipped
+  // channels use.
   std::vector<std::vector<std::vector<float>>> sampler_times;
 };
 
