@@ -28,7 +28,12 @@ void Transaction::fail(const fs::path& p, const std::string& what, int err) {
 
 int Transaction::create_beside(const fs::path& final, const char* tag, fs::path& made) {
   const fs::path dir = final.parent_path().empty() ? fs::path(".") : final.parent_path();
-  std::string tmpl = (dir / ("." + final.filename().string() + tag + "XXXXXX")).string();
+  // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string.
+  std::string hidden = ".";
+  hidden += final.filename().string();
+  hidden += tag;
+  hidden += "XXXXXX";
+  std::string tmpl = (dir / hidden).string();
   std::vector<char> name(tmpl.begin(), tmpl.end());
   name.push_back('\0');
   const int fd = ::mkstemp(name.data());

@@ -16,7 +16,10 @@ namespace {
 
 // The storage label of the report's table: encoding, or the meshopt filter's bits.
 std::string storage(const ChannelReport& c) {
-  return c.meshopt_bits > 0 ? "q" + std::to_string(c.meshopt_bits) : to_string(c.encoding_out);
+  if (c.meshopt_bits == 0) return to_string(c.encoding_out);
+  std::string label = "q";  // appended: GCC 12 warns falsely on "q" + std::string
+  label += std::to_string(c.meshopt_bits);
+  return label;
 }
 
 SweepPoint point_of(const CleanReport& report, double budget_mm, double seconds) {

@@ -349,7 +349,11 @@ TEST(Batch, InterruptLeavesNoPartialFile) {
   std::map<std::string, std::string> rig_of;  // relative output path -> rig
   for (int i = 0; i < 400; ++i) {
     const auto& rig = rigs[i % rigs.size()];
-    std::string rel = "d" + std::to_string(i % 7) + "/f" + std::to_string(i) + ".glb";
+    std::string rel = "d";  // appended: GCC 12 warns falsely on "d" + std::string
+    rel += std::to_string(i % 7);
+    rel += "/f";
+    rel += std::to_string(i);
+    rel += ".glb";
     fs::create_directories((t / "in" / rel).parent_path());
     std::error_code ec;
     fs::create_hard_link(testdata(rig), t / "in" / rel, ec);

@@ -505,7 +505,9 @@ TEST(Report, TableShowsTheTenWorstChannelsAndCountsTheRest) {
   Animation anim;
   anim.name = "Many";
   for (int i = 0; i < 12; ++i) {
-    const int node = add_child_node(doc, "n" + std::to_string(i));
+    std::string name = "n";  // appended: GCC 12 warns falsely on "n" + std::string
+    name += std::to_string(i);
+    const int node = add_child_node(doc, name);
     // Channel i turns i * 10 degrees in one second: resampled with nlerp, larger turns err more.
     add_rotation(anim, node,
                  track(Interpolation::Linear, {0.0f, 1.0f}, {about_z(0), about_z(10.0 * i)}));

@@ -114,8 +114,11 @@ TEST_P(RoundTrip, EveryContainerConversionKeepsImagesAndData) {
     clean_document(doc, options);
     for (const char* ext : {".glb", ".gltf"}) {
       const std::string what = rig.filename().string() + " as " + to_string(form) + " -> " + ext;
-      const fs::path out =
-          dir / (std::string("out-") + to_string(form) + ext) / ("o" + std::string(ext));
+      std::string folder = "out-", file = "o";  // appended: GCC 12 warns falsely on "o" + ...
+      folder += to_string(form);
+      folder += ext;
+      file += ext;
+      const fs::path out = dir / folder / file;
       fs::create_directories(out.parent_path());
       write(doc, out);
       const Loaded got = load_independent(out);

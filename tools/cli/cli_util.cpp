@@ -20,8 +20,11 @@ void print_warnings(const fs::path& file, const std::vector<std::string>& warnin
 
 void write_text_atomically(const fs::path& path, const std::string& text) {
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  const fs::path tmp =
-      dir / ("." + path.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  std::string hidden = ".";  // appended: GCC 12 warns falsely on "." + std::string
+  hidden += path.filename().string();
+  hidden += ".tmp-";
+  hidden += std::to_string(::getpid());
+  const fs::path tmp = dir / hidden;
   auto fail = [&](const std::string& why) {
     std::error_code ec;
     fs::remove(tmp, ec);
