@@ -160,7 +160,10 @@ struct CleanRun {
 struct AnimationRun {
   std::size_t index = 0;
   AnimationReport ar;
-  std::vector<RotationTrack> reference;  // channel i's source keys normalized, signs as written
+  // Channel i's source keys normalized, signs as written; left empty where the cleaned track
+  // plays exactly as those keys do (reference_is_track[i]): that track is then the reference.
+  std::vector<RotationTrack> reference;
+  std::vector<char> reference_is_track;
   std::vector<detail::StoredTrack> stored;
   std::vector<float> grid;            // --rate's uniform grid
   std::set<std::string> anim_in;      // source accessors counted for this animation
@@ -272,6 +275,11 @@ void clean_channel(CleanRun& run, AnimationRun& a, std::size_t ri, RotationChann
   } else {
     rc.track = source;
     if (short_arc) make_continuous(rc.track.values);
+    // A long clip's keys are most of the memory: one copy serves as both where it can.
+    if (plays_same_up_to_signs(rc.track.values, source.values)) {
+      source = RotationTrack{};
+      a.reference_is_track[ri] = 1;
+    }
   }
   detail::StoredTrack& st = a.stored[ri];
   if (st.keep && !st.usable) st.track = rc.track;  // float keys: the cleaned ones
@@ -298,8 +306,11 @@ void compress_stage(CleanRun& run, AnimationRun& a, Animation& anim) {
   std::vector<RotationTrack> cleaned;
   cleaned.reserve(anim.rotations.size());
   for (RotationChannel& rc : anim.rotations) cleaned.push_back(std::move(rc.track));
+  std::vector<const RotationTrack*> reference;
+  for (std::size_t ri = 0; ri < cleaned.size(); ++ri)
+    reference.push_back(a.reference_is_track[ri] ? &cleaned[ri] : &a.reference[ri]);
   detail::AnimationOutcome outcome = detail::compress_animation(
-      run.skeleton, anim, cleaned, a.reference, a.stored, run.node_errors, run.options);
+      run.skeleton, anim, cleaned, reference, a.stored, run.node_errors, run.options);
   a.ar.budget_scale = outcome.budget_scale;
   a.ar.budget_evaluations = outcome.evaluations;
   a.errors = std::move(outcome.errors);
@@ -348,13 +359,14 @@ void warn_over_budget(CleanRun& run, AnimationRun& a, std::size_t v, double mm, 
 }
 
 // Stage 4: the errors of what is written against the source (the final check's when
-// compression ran, measured here otherwise), per channel and in the totals.
+// compression ran, measured here otherwise: then every rc.track is still the cleaned track), per
+// channel and in the totals.
 void report_errors(CleanRun& run, AnimationRun& a, const Animation& anim) {
   if (anim.rotations.empty()) return;
   if (a.errors.empty()) {
     std::vector<const RotationTrack*> ref_ptrs, out_ptrs;
     for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
-      ref_ptrs.push_back(&a.reference[ri]);
+      ref_ptrs.push_back(a.reference_is_track[ri] ? &anim.rotations[ri].track : &a.reference[ri]);
       out_ptrs.push_back(a.played.empty() ? &anim.rotations[ri].track : &a.played[ri]);
     }
     MeasureOptions mo;
@@ -416,6 +428,7 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
     a.ar.name = anim.name;
     a.ar.duration = anim.end - anim.start;
     a.reference.resize(anim.rotations.size());
+    a.reference_is_track.assign(anim.rotations.size(), 0);
     a.stored.resize(anim.rotations.size());
     if (options.rate_hz) a.grid = uniform_grid(anim.start, anim.end, *options.rate_hz);
     for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri)

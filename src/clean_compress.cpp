@@ -454,7 +454,7 @@ std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animat
 
 AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
                                     std::span<const RotationTrack> cleaned,
-                                    std::span<const RotationTrack> reference,
+                                    std::span<const RotationTrack* const> reference,
                                     std::span<const StoredTrack> stored,
                                     const std::vector<std::pair<int, double>>& node_error_mm,
                                     const CleanOptions& options) {

@@ -55,11 +55,12 @@ std::string budget_key(const CleanOptions& options);
 
 // Compresses anim.rotations in place (their tracks, encodings, meshopt bits and remove flags)
 // against `cleaned` (the tracks as cleaned, one per anim.rotations) and `reference` (the source
-// as a player plays it, for the full-pose checks). node_error_mm: per-node bounds resolved from
-// --joint-error.
+// as a player plays it, for the full-pose checks; an entry may point into `cleaned` where the two
+// play the same). anim.rotations' tracks are not read, only written at the end. node_error_mm:
+// per-node bounds resolved from --joint-error.
 AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
                                     std::span<const RotationTrack> cleaned,
-                                    std::span<const RotationTrack> reference,
+                                    std::span<const RotationTrack* const> reference,
                                     std::span<const StoredTrack> stored,
                                     const std::vector<std::pair<int, double>>& node_error_mm,
                                     const CleanOptions& options);

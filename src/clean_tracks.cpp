@@ -462,7 +462,7 @@ void Compressor::pointers(const std::vector<Candidate>& cands,
                           std::vector<const RotationTrack*>& ref,
                           std::vector<const RotationTrack*>& cand) const {
   for (std::size_t i = 0; i < cands.size(); ++i) {
-    ref.push_back(&reference[i]);
+    ref.push_back(reference[i]);
     cand.push_back(&cands[i].played());
   }
 }

@@ -47,7 +47,7 @@ struct Compressor {
   const Skeleton& skeleton;
   const Animation& anim;
   std::span<const RotationTrack> cleaned;
-  std::span<const RotationTrack> reference;
+  std::span<const RotationTrack* const> reference;
   std::span<const StoredTrack> stored;
   const CleanOptions& options;
   // One per track (compress_memo.hpp): compress_one's earlier results at other tolerances.

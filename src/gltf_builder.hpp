@@ -79,6 +79,10 @@ struct NewView {
   std::vector<std::uint8_t> bytes;
   std::size_t meshopt_stride = 0;
   detail::MeshoptFilter filter = detail::MeshoptFilter::None;
+  // Instead of `bytes`: the document's own memory, alive while the plan is written (a long clip's
+  // float keys are written from their tracks rather than from a second copy).
+  std::span<const std::uint8_t> borrowed;
+  std::span<const std::uint8_t> data() const { return bytes.empty() ? borrowed : bytes; }
 };
 
 // How an animation accessor's view is stored: plain, or compressed (stride, filter).
@@ -146,6 +150,16 @@ struct Builder {
   bool same_bytes(const StoredAccessor& s, std::span<const std::uint8_t> bytes) const;
 
   int add_accessor(json a, std::vector<std::uint8_t> bytes, Storage storage = {});
+
+  // add_accessor() for plain bytes that stay alive while the plan is written (not copied).
+  int add_borrowed_accessor(json a, std::span<const std::uint8_t> bytes);
+
+  // The accessors written so far with a's JSON, this storage and a fingerprint of these bytes.
+  std::vector<StoredAccessor>& same_content(const json& a, Storage storage,
+                                            std::span<const std::uint8_t> bytes);
+
+  // Records new accessor `a`, stored at `stored`, among those of its content.
+  int record_accessor(json a, StoredAccessor stored, std::vector<StoredAccessor>& same);
 
   int add_times(const std::vector<float>& times, const std::string& ctx);
 

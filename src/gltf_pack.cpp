@@ -109,7 +109,8 @@ void Builder::put_new_views(Packing& pk) {
   Pieces& bin = plan.bin;
   for (NewView& nv : new_views) {
     if (nv.meshopt_stride == 0) {
-      put_plain(pk, bin.keep(std::move(nv.bytes)));  // the plan owns them now
+      // The plan owns them now (borrowed bytes stay where they are).
+      put_plain(pk, nv.bytes.empty() ? nv.borrowed : bin.keep(std::move(nv.bytes)));
       continue;
     }
     const std::vector<std::uint8_t>& bytes = nv.bytes;

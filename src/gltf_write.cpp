@@ -9,7 +9,8 @@
 //   dropped or renumbered, new data is only appended ("safe mode");
 // - buffers are merged into one (the GLB BIN chunk, or <stem>.bin beside a .gltf); external
 //   images are embedded in a .glb, or copied beside a .gltf written to another folder.
-// Files are written atomically (atomic_files.hpp); the packing of buffer 0 is gltf_pack.cpp.
+// Files are written atomically (atomic_files.hpp); new accessors are gltf_write_accessors.cpp's,
+// the packing of buffer 0 is gltf_pack.cpp.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -65,36 +66,6 @@ std::vector<std::uint8_t> read_file(const fs::path& p, const std::string& out_na
   std::ifstream in(p, std::ios::binary);
   if (!in) throw OutputError(out_name + ": cannot read " + p.string() + " to embed it");
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-// Rotation floats `c` as `enc` into `bytes`, the accessor's componentType (and normalized) set
-// in `a`; returns the element size.
-std::size_t encode_rotation(const std::vector<float>& c, Encoding enc, json& a,
-                            std::vector<std::uint8_t>& bytes) {
-  if (enc == Encoding::Float) {
-    a["componentType"] = detail::kFloat;
-    bytes.resize(c.size() * 4);
-    std::memcpy(bytes.data(), c.data(), bytes.size());
-    return 16;
-  }
-  if (enc == Encoding::Int16) {
-    a["componentType"] = detail::kShort;
-    a["normalized"] = true;
-    bytes.resize(c.size() * 2);
-    for (std::size_t i = 0; i < c.size(); ++i) {
-      auto v = std::int16_t(std::clamp(std::lround(double(c[i]) * 32767.0), -32767L, 32767L));
-      std::memcpy(bytes.data() + 2 * i, &v, 2);
-    }
-    return 8;
-  }
-  a["componentType"] = detail::kByte;
-  a["normalized"] = true;
-  bytes.resize(c.size());
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    auto v = std::int8_t(std::clamp(std::lround(double(c[i]) * 127.0), -127L, 127L));
-    std::memcpy(bytes.data() + i, &v, 1);
-  }
-  return 4;
 }
 
 }  // namespace
@@ -153,148 +124,6 @@ void Builder::mark() {
     if (acc[i]) accessor_map[i] = int(kept_accessors++);
   for (std::size_t i = 0; i < old_view_count; ++i)
     if (view[i]) view_map[i] = int(kept_views++);
-}
-
-int Builder::new_view(std::vector<std::uint8_t> bytes, Storage storage) {
-  new_views.push_back({std::move(bytes), storage.meshopt_stride, storage.filter});
-  return int(kept_views + new_views.size() - 1);
-}
-
-Storage Builder::animation_storage(std::size_t element_size, detail::MeshoptFilter filter) const {
-  if (!options.meshopt || element_size == 0 || element_size % 4 != 0 || element_size > 256)
-    return {};
-  return {element_size, filter};
-}
-
-bool Builder::same_bytes(const StoredAccessor& s, std::span<const std::uint8_t> bytes) const {
-  if (s.view < 0) return bytes.empty();
-  const std::vector<std::uint8_t>& v = new_views[std::size_t(s.view) - kept_views].bytes;
-  return s.offset <= v.size() && bytes.size() <= v.size() - s.offset &&
-         std::equal(bytes.begin(), bytes.end(), v.begin() + std::ptrdiff_t(s.offset));
-}
-
-int Builder::add_accessor(json a, std::vector<std::uint8_t> bytes, Storage storage) {
-  std::string key = a.dump();
-  key += '/' + std::to_string(storage.meshopt_stride) + detail::to_string(storage.filter) + '/';
-  Fingerprint f;
-  f.add(bytes.data(), bytes.size());
-  key += f.bytes() + std::to_string(bytes.size());
-  std::vector<StoredAccessor>& same_key = accessor_by_content[key];
-  for (const StoredAccessor& s : same_key)
-    if (same_bytes(s, bytes)) return s.index;
-  StoredAccessor stored{0, -1, 0};
-  if (!bytes.empty() && storage.meshopt_stride > 0) {
-    // Like data with like (times apart from byte quaternions of the same stride).
-    const auto group =
-        std::make_tuple(storage.meshopt_stride, int(storage.filter), a.value("componentType", 0));
-    auto view = compressed_view.find(group);
-    if (view == compressed_view.end())
-      view = compressed_view.emplace(group, new_view({}, storage)).first;
-    std::vector<std::uint8_t>& stream = new_views[std::size_t(view->second) - kept_views].bytes;
-    if (!stream.empty()) a["byteOffset"] = stream.size();  // a multiple of the stride
-    stored = {0, view->second, stream.size()};
-    stream.insert(stream.end(), bytes.begin(), bytes.end());
-    a["bufferView"] = view->second;
-  } else if (!bytes.empty()) {
-    stored.view = new_view(std::move(bytes), storage);
-    a["bufferView"] = stored.view;
-  }
-  new_accessors.push_back(std::move(a));
-  const int index = int(kept_accessors + new_accessors.size() - 1);
-  stored.index = index;
-  same_key.push_back(stored);
-  return index;
-}
-
-int Builder::add_times(const std::vector<float>& times, const std::string& ctx) {
-  if (times.empty()) internal(ctx + " has no keys");
-  for (std::size_t i = 0; i < times.size(); ++i)
-    if (!std::isfinite(times[i]) || times[i] < 0 || (i > 0 && !(times[i] > times[i - 1])))
-      internal(ctx + ": key times are not finite, non-negative and strictly increasing");
-  std::vector<std::uint8_t> bytes(times.size() * 4);
-  std::memcpy(bytes.data(), times.data(), bytes.size());
-  json a = {{"componentType", detail::kFloat},
-            {"count", times.size()},
-            {"type", "SCALAR"},
-            {"min", {double(times.front())}},
-            {"max", {double(times.back())}}};
-  // Times keep every bit: filter NONE (the extension advises against lossy filters on inputs).
-  return add_accessor(std::move(a), std::move(bytes), animation_storage(4));
-}
-
-std::vector<float> Builder::rotation_floats(const RotationTrack& t, const std::string& ctx) const {
-  const bool cubic = t.interpolation == Interpolation::CubicSpline;
-  if (t.values.size() != t.times.size() || (cubic && (t.in_tangents.size() != t.times.size() ||
-                                                      t.out_tangents.size() != t.times.size())))
-    internal(ctx + ": the track's values and times do not match");
-  std::vector<float> c;
-  c.reserve(t.values.size() * (cubic ? 12 : 4));
-  auto put = [&](const glm::quat& q) {
-    auto xyzw = quat_to_xyzw(q);
-    c.insert(c.end(), xyzw.begin(), xyzw.end());
-  };
-  for (std::size_t k = 0; k < t.values.size(); ++k) {
-    if (cubic) put(t.in_tangents[k]);
-    put(t.values[k]);
-    if (cubic) put(t.out_tangents[k]);
-  }
-  for (float v : c)
-    if (!std::isfinite(v)) internal(ctx + ": the track has a non-finite value");
-  return c;
-}
-
-int Builder::add_filtered_rotation(const RotationChannel& r, json a, const std::string& ctx) {
-  // The QUATERNION filter: exactly meshopt_quat_encode(values, bits), the keys the pipeline
-  // measured through meshopt_quat_roundtrip (CUBICSPLINE tangents are not unit quaternions
-  // and cannot be filtered: such tracks fall through to plain shorts, filter NONE).
-  std::vector<std::int16_t> filtered;
-  try {
-    filtered = meshopt_quat_encode(r.track.values, r.meshopt_bits);
-  } catch (const std::invalid_argument& e) {
-    internal(ctx + ": meshopt_bits " + std::to_string(r.meshopt_bits) + ": " + e.what());
-  }
-  a["componentType"] = detail::kShort;
-  a["normalized"] = true;
-  std::vector<std::uint8_t> bytes(filtered.size() * 2);
-  std::memcpy(bytes.data(), filtered.data(), bytes.size());
-  return add_accessor(std::move(a), std::move(bytes), {8, detail::MeshoptFilter::Quaternion});
-}
-
-int Builder::add_rotation_output(const RotationChannel& r, const std::string& ctx) {
-  const bool cubic = r.track.interpolation == Interpolation::CubicSpline;
-  const std::vector<float> c = rotation_floats(r.track, ctx);
-  Encoding enc = r.encoding;
-  if (enc != Encoding::Float &&
-      std::any_of(c.begin(), c.end(), [](float v) { return std::abs(v) > 1.0f; }))
-    enc = Encoding::Float;  // tangents beyond [-1, 1] cannot be stored normalized
-  json a = {{"count", c.size() / 4}, {"type", "VEC4"}};
-  if (!r.compressed_at.empty()) a["extras"] = {{"rotclean_budget", r.compressed_at}};
-  if (options.meshopt && enc == Encoding::Int16 && r.meshopt_bits > 0 && !cubic)
-    return add_filtered_rotation(r, std::move(a), ctx);
-  std::vector<std::uint8_t> bytes;
-  const std::size_t element_size = encode_rotation(c, enc, a, bytes);
-  return add_accessor(std::move(a), std::move(bytes), animation_storage(element_size));
-}
-
-int Builder::copy_output(int old, const std::string& ctx) {
-  auto found = copied_output.find(old);
-  if (found != copied_output.end()) return found->second;
-  std::vector<std::uint8_t> bytes;
-  std::size_t element_size = 0;
-  try {
-    const detail::AccessorDesc d = detail::describe_accessor(src.model, old);
-    element_size = detail::element_size(d);
-    bytes = detail::gather(d);
-  } catch (const detail::AccessorError& e) {
-    internal(ctx + ": accessor " + std::to_string(old) + ": " + e.what());
-  }
-  json a = src.json["accessors"][std::size_t(old)];
-  a.erase("bufferView");
-  a.erase("byteOffset");
-  a.erase("sparse");
-  const int index = add_accessor(std::move(a), std::move(bytes), animation_storage(element_size));
-  copied_output.emplace(old, index);
-  return index;
 }
 
 std::optional<Builder::SamplerKey> Builder::channel_sampler(std::size_t a, std::size_t c,

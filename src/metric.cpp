@@ -44,22 +44,7 @@ bool plays_as_reference(const Animation& anim, std::span<const RotationTrack* co
   if (c->interpolation != r.interpolation || c->interpolation == Interpolation::CubicSpline ||
       c->times != r.times || c->values.size() != r.values.size())
     return false;
-  // Keys equal up to their signs play the same rotations exactly: normalizing, the short-arc
-  // choice and slerp's weights are symmetric in each key's sign (all of it negates exactly), and
-  // a rotation matrix is even in q. The one exception, a pair whose dot is zero (no short-arc
-  // flip either way), is refused, with a margin for the rounding of normalized keys.
-  for (std::size_t k = 0; k < c->values.size(); ++k) {
-    const glm::quat& a = c->values[k];
-    const glm::quat& b = r.values[k];
-    const bool flipped = !(a == b);
-    if (flipped && !(a == -b)) return false;
-    if (k > 0 && flipped != !(c->values[k - 1] == r.values[k - 1]) &&
-        std::abs(glm::dot(glm::dvec4(b.x, b.y, b.z, b.w),
-                          glm::dvec4(r.values[k - 1].x, r.values[k - 1].y, r.values[k - 1].z,
-                                     r.values[k - 1].w))) < 1e-9)
-      return false;
-  }
-  return true;
+  return plays_same_up_to_signs(c->values, r.values);
 }
 
 // Per node, the reference's world matrix columns scaled so that a unit column reaches the

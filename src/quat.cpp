@@ -198,6 +198,19 @@ NormalizeResult detail::normalize_keys_reference(std::span<glm::quat> keys) {
   return result;
 }
 
+bool plays_same_up_to_signs(std::span<const glm::quat> a, std::span<const glm::quat> b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const bool flipped = !(a[k] == b[k]);
+    if (flipped && !(a[k] == -b[k])) return false;
+    if (k == 0 || flipped == !(a[k - 1] == b[k - 1])) continue;
+    const glm::dvec4 p(b[k - 1].x, b[k - 1].y, b[k - 1].z, b[k - 1].w);
+    const glm::dvec4 q(b[k].x, b[k].y, b[k].z, b[k].w);
+    if (std::abs(glm::dot(p, q)) < 1e-9) return false;
+  }
+  return true;
+}
+
 std::size_t detail::make_continuous_reference(std::span<glm::quat> keys) {
   std::size_t flips = 0;
   for (std::size_t i = 1; i < keys.size(); ++i) {

@@ -323,5 +323,22 @@ TEST(QuatNlerp, TimingErrorAgainstSlerp) {
   }
 }
 
+// Keys equal up to signs play the same, except where a pair 90 degrees apart on the sphere (dot
+// exactly 0: a half turn between them) changes its relative sign: there the written signs choose
+// the way round, as slerp itself shows.
+TEST(Quat, PlaysSameUpToSignsRefusesTheHalfTurnPairItChanges) {
+  const glm::quat id(1.0f, 0.0f, 0.0f, 0.0f);      // w, x, y, z
+  const glm::quat half_x(0.0f, 1.0f, 0.0f, 0.0f);  // 180 degrees about x: dot with id is 0
+  const glm::quat q2 = glm::normalize(glm::quat(0.3f, 0.9f, 0.1f, 0.2f));
+  const std::vector<glm::quat> a = {id, half_x, q2};
+  EXPECT_TRUE(plays_same_up_to_signs(a, a));
+  EXPECT_TRUE(plays_same_up_to_signs(a, std::vector<glm::quat>{-id, -half_x, -q2}));
+  EXPECT_TRUE(plays_same_up_to_signs(a, std::vector<glm::quat>{id, half_x, -q2}));  // dot 0.9
+  EXPECT_FALSE(plays_same_up_to_signs(a, std::vector<glm::quat>{id, -half_x, -q2}));
+  EXPECT_GT(angle_deg(slerp(id, half_x, 0.5f), slerp(id, -half_x, 0.5f)), 179.0);
+  EXPECT_FALSE(plays_same_up_to_signs(a, std::vector<glm::quat>{id, half_x, q2 * 0.5f}));
+  EXPECT_FALSE(plays_same_up_to_signs(a, std::vector<glm::quat>{id, half_x}));
+}
+
 }  // namespace
 }  // namespace rotclean

@@ -21,8 +21,8 @@ std::array<float, 4> quat_to_xyzw(const glm::quat& q);
 bool normalize_exact(glm::quat& q);
 
 struct NormalizeResult {
-  std::size_t off_unit = 0;               // keys whose length was off 1 by more than 1e-3
-  std::optional<std::size_t> bad_key;     // first all-zero or non-finite key, if any
+  std::size_t off_unit = 0;            // keys whose length was off 1 by more than 1e-3
+  std::optional<std::size_t> bad_key;  // first all-zero or non-finite key, if any
 };
 
 // Normalizes every key. Consecutive keys whose dot product is near zero (about 180 degrees
@@ -33,6 +33,14 @@ NormalizeResult normalize_keys(std::span<glm::quat> keys);
 // Negates every key whose dot product with the (already fixed) previous key is negative.
 // Returns the number of keys negated. Exact for LINEAR and STEP playback.
 std::size_t make_continuous(std::span<glm::quat> keys);
+
+// Whether keys `b` are keys `a` up to the signs of some keys such that a short-arc player
+// (LINEAR or STEP; normalizing, the short-arc choice and slerp's weights are all symmetric in a
+// key's sign, and a rotation matrix is even in q) plays both exactly the same. The one exception,
+// a pair whose dot product is zero (no short-arc flip either way, so the written signs choose the
+// way round), is refused where the pair's relative sign changed, with a margin of 1e-9 for the
+// rounding of normalized keys.
+bool plays_same_up_to_signs(std::span<const glm::quat> a, std::span<const glm::quat> b);
 
 // Short-arc spherical interpolation: exact at t = 0 and t = 1, stable as the angle goes to 0.
 glm::quat slerp(const glm::quat& a, const glm::quat& b, float t);
