@@ -200,14 +200,20 @@ RefinedBudget refine_budget(const Skeleton& skeleton, const BudgetOptions& optio
     return true;
   };
   double good = 1.0, bad = 0.0;
-  for (double s = 2.0; s <= max_scale; s *= 2.0) {
+  // Doubling starts at 4, which most rigs pass (their scales end between 4 and 8): a trial of 2
+  // that 4 would supersede is saved. When 4 already fails, the first bisection step tries 2 and
+  // one more step follows, so the trials after it are exactly those doubling from 2 makes.
+  const double first = max_scale >= 4.0 ? 4.0 : 2.0;
+  int steps = bisections;
+  for (double s = first; s <= max_scale; s *= 2.0) {
     if (!passes(s)) {
       bad = s;
+      if (s == first && first > 2.0) ++steps;
       break;
     }
     good = s;
   }
-  for (int i = 0; bad > 0.0 && i < bisections; ++i) {
+  for (int i = 0; bad > 0.0 && i < steps; ++i) {
     if (worth_bisecting && !worth_bisecting()) break;
     const double mid = std::sqrt(good * bad);
     if (passes(mid)) {

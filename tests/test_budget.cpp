@@ -263,7 +263,7 @@ TEST(Budget, TightenScalesTheChainOfEveryNodeOverItsBound) {
 
 // The bisection asks before every step whether it could still pay, and stops when told not to:
 // a full pose whose error grows with the scale passes up to 9.5 (0.01 mm per unit of scale,
-// bound 0.1 mm, target 0.95), so doubling passes 2, 4, 8 and fails 16, then bisects.
+// bound 0.1 mm, target 0.95), so doubling passes 4 and 8 and fails 16, then bisects.
 TEST(Budget, RefineStopsBisectingWhenItCannotPay) {
   const Skeleton s = make({-1, 0}, {glm::dvec3(0.0), {0, 0.3, 0}});
   const BudgetOptions options;
@@ -273,7 +273,7 @@ TEST(Budget, RefineStopsBisectingWhenItCannotPay) {
     return std::vector<double>{0.01 * scale, 0.01 * scale};
   };
   const RefinedBudget all = refine_budget(s, options, evaluate);
-  EXPECT_EQ(all.evaluations, 7);  // 2, 4, 8, 16, then three bisections
+  EXPECT_EQ(all.evaluations, 6);  // 4, 8, 16, then three bisections
   EXPECT_GT(all.scale, 8.0);
   EXPECT_LE(all.scale, 9.5);
   int asked = 0;
@@ -281,11 +281,32 @@ TEST(Budget, RefineStopsBisectingWhenItCannotPay) {
     return ++asked <= 1;  // one step, then no more
   });
   EXPECT_EQ(asked, 2);
-  EXPECT_EQ(one.evaluations, 5);
+  EXPECT_EQ(one.evaluations, 4);
   const RefinedBudget none =
       refine_budget(s, options, evaluate, 64.0, 3, 0.95, [] { return false; });
-  EXPECT_EQ(none.evaluations, 4);
+  EXPECT_EQ(none.evaluations, 3);
   EXPECT_NEAR(none.scale, 8.0, 1e-12);
+}
+
+// Doubling from 4 tries what doubling from 2 would have once 4 fails: a pose that holds up to
+// scale 3 is tried at 4 (fails), 2, 2.83 (pass), 3.36 and 3.08 (fail), and keeps 2 sqrt(2).
+TEST(Budget, RefineThatFailsAtFourBisectsAsFromTwo) {
+  const Skeleton s = make({-1, 0}, {glm::dvec3(0.0), {0, 0.3, 0}});
+  const BudgetOptions options;
+  const double base = 2.0 * std::sin(0.5 * split_budget(s, options)[1].angle_rad);
+  std::vector<double> tried;
+  const RefinedBudget r = refine_budget(s, options, [&](std::span<const NodeTolerance> tol) {
+    const double scale = 2.0 * std::sin(0.5 * tol[1].angle_rad) / base;
+    tried.push_back(scale);
+    const double mm = scale <= 3.0 ? 0.05 : 0.2;  // within 0.95 * 0.1 mm up to scale 3
+    return std::vector<double>{mm, mm};
+  });
+  ASSERT_EQ(tried.size(), 5u);
+  const double expect[5] = {4.0, 2.0, std::sqrt(8.0), std::sqrt(std::sqrt(8.0) * 4.0),
+                            std::sqrt(std::sqrt(8.0) * std::sqrt(std::sqrt(8.0) * 4.0))};
+  for (int i = 0; i < 5; ++i) EXPECT_NEAR(tried[i], expect[i], 1e-9) << i;
+  EXPECT_NEAR(r.scale, std::sqrt(8.0), 1e-12);
+  EXPECT_EQ(r.evaluations, 5);
 }
 
 }  // namespace

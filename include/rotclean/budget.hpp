@@ -88,11 +88,12 @@ struct RefinedBudget {
 // together in the worst direction, so it is pessimistic (on a 10-joint chain its tip stays ~20x
 // under the bound). This scales every node's chord 2 sin(theta / 2) by one factor s >= 1,
 // doubling s up to max_scale while the evaluated full pose stays within target * bound for
-// every node, then bisecting (log scale) up to `bisections` times. Before each bisection step
-// `worth_bisecting` (when set) is asked whether the step could still pay; it sees only the
-// order of the evaluations (the last one that passed and the last one that failed bound the
-// interval). The kept tolerances are either the Sum split itself (s = 1) or were evaluated
-// within target * bound.
+// every node (from s = 4: when that fails, the first bisection step tries 2 and one more step
+// follows, as if doubling had started at 2), then bisecting (log scale) up to `bisections` times.
+// Before each bisection step `worth_bisecting` (when set) is asked whether the step could still
+// pay; it sees only the order of the evaluations (the last one that passed and the last one that
+// failed bound the interval). The kept tolerances are either the Sum split itself (s = 1) or were
+// evaluated within target * bound.
 using WorthBisecting = std::function<bool()>;
 RefinedBudget refine_budget(const Skeleton& skeleton, const BudgetOptions& options,
                             const EvaluateBudget& evaluate, double max_scale = 64.0,
