@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <optional>
 #include <set>
 
 #include "clean_tracks.hpp"
@@ -50,7 +51,9 @@ constexpr std::size_t kRescueLeaveOneOut = 6;
 constexpr double kRescueSlack = 2.0;
 constexpr double kRescueGain = 0.98;  // a tighter f must cut the worst ratio by 2 % to go on
 constexpr int kRescueRounds = 4;
-constexpr double kRescueSafety = 0.93;  // tighten to 93 % of a bound, under kTarget
+constexpr double kRescueSafety = 0.93;        // tighten to 93 % of a bound, under kTarget
+constexpr int kRescueIdleRounds = 6;          // extra rounds whose tightening changed nothing
+constexpr std::size_t kFallbackSingles = 16;  // integer_fallback's tracks tried one by one
 constexpr std::size_t kCurveCacheBytes = std::size_t{64} << 20;
 // The metric the budget mark was measured with: 2 plays decoded keys as three.js does (length
 // errors count). Files marked under an older metric are compressed again, not kept.
@@ -365,7 +368,7 @@ int rescue_floats(const Skeleton& skeleton, const BudgetOptions& bo,
     const std::size_t before = stored_bytes(pass.cands);
     std::vector<NodeTolerance> tols = with_rescues(comp, pass.tols, set);
     double last = kHuge;
-    for (int round = 0; round < kRescueRounds; ++round) {
+    for (int round = 0, idle = 0; round < kRescueRounds + idle; ++round) {
       std::vector<Candidate> trial = comp.run(tols);
       if (stored_bytes(trial) >= before) break;
       ++evaluations;
@@ -387,11 +390,66 @@ int rescue_floats(const Skeleton& skeleton, const BudgetOptions& bo,
           loosen(skeleton, bo, bound, comp, std::move(mm), pass.tols, pass.cands, evaluations);
         break;
       }
-      if (ratio > kRescueGain * last) break;
+      // Tightening that changed no track's storage (tracks at their encoding's floor, which only
+      // a further step pushes over) is not a round that failed to pay: it goes on, a few times.
+      if (ratio == last && idle < kRescueIdleRounds) {
+        ++idle;
+      } else if (ratio > kRescueGain * last) {
+        break;
+      }
       last = ratio;
       tighten(skeleton, mm, bo, tols, kRescueSafety);
       tols = with_rescues(comp, std::move(tols), set);
     }
+  }
+  return evaluations;
+}
+
+// After the final check: its tightening rounds (and a split that gives a node less than the
+// 16-bit step) can leave a track in floats whose every-key 16-bit codes store fewer bytes, which
+// makes a looser budget store more than a tighter one. Such tracks get those codes, all at once
+// and then (up to kFallbackSingles) one by one from the largest saving, where the full pose still
+// holds on the final grid.
+// A track whose codes err more than it could take alone (alone_limit_rad) is not tried.
+int integer_fallback(const Compressor& comp, const std::vector<double>& bound, Pass& pass,
+                     std::vector<NodeError>& errors) {
+  const std::size_t tracks = comp.cleaned.size();
+  std::vector<std::optional<Candidate>> alt(tracks);
+  std::vector<std::size_t> saving(tracks, 0);
+  detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
+    const Candidate& c = pass.cands[i];
+    if (c.encoding != Encoding::Float || c.constant || c.dropped || c.tolerance_rad <= 0.0 ||
+        (i < comp.stored.size() && comp.stored[i].keep))
+      return;
+    auto found = comp.every_key_int16(i);
+    if (!found || candidate_bytes(found->first) >= candidate_bytes(c)) return;
+    const auto node = static_cast<std::size_t>(comp.anim.rotations[i].node);
+    if (found->second > alone_limit_rad(comp.skeleton, bound, comp.options.shell_mm, node)) return;
+    found->first.tolerance_rad = c.tolerance_rad;
+    saving[i] = candidate_bytes(c) - candidate_bytes(found->first);
+    alt[i] = std::move(found->first);
+  });
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < tracks; ++i)
+    if (alt[i]) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return saving[a] > saving[b]; });
+  std::vector<std::vector<std::size_t>> sets;
+  if (!order.empty()) sets.push_back(order);
+  for (std::size_t k = 0; order.size() > 1 && k < order.size() && k < kFallbackSingles; ++k)
+    sets.push_back({order[k]});
+  int evaluations = 0;
+  for (const std::vector<std::size_t>& set : sets) {
+    std::vector<Candidate> trial = pass.cands;
+    for (std::size_t i : set)
+      if (trial[i].encoding == Encoding::Float) trial[i] = *alt[i];
+    comp.finish(trial, !comp.options.shared_times);
+    if (stored_bytes(trial) >= stored_bytes(pass.cands)) continue;
+    ++evaluations;
+    std::vector<NodeError> e = comp.measure(trial, kFinalGridHz);
+    if (!within(object_mm(e), bound, 1.0)) continue;
+    pass.cands = std::move(trial);
+    errors = std::move(e);
   }
   return evaluations;
 }
@@ -512,6 +570,9 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
     tighten(skeleton, mm, bo, pass.tols, 0.8);
     pass.cands = comp.run(pass.tols);
   }
+  if (reallocate && options.quantize == QuantizeMode::Auto &&
+      within(object_mm(outcome.errors), bound, 1.0))
+    evaluations += integer_fallback(comp, bound, pass, outcome.errors);
 
   outcome.budget_scale = pass.scale;
   outcome.evaluations = evaluations;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <numbers>
 #include <optional>
 #include <set>
 
@@ -225,6 +226,20 @@ std::size_t candidate_bytes(const Candidate& c) {
   const std::size_t keys = c.write.times.size();
   const std::size_t per = encoded_bytes(1, c.encoding) - 4;  // one quaternion
   return keys * (4 + per * (c.write.interpolation == Interpolation::CubicSpline ? 3 : 1));
+}
+
+std::optional<std::pair<Candidate, double>> Compressor::every_key_int16(std::size_t i) const {
+  if (cleaned[i].interpolation != Interpolation::Linear || !compressible(cleaned[i]) ||
+      i >= memos.size())
+    return std::nullopt;
+  CleanOptions o = options;
+  o.reduce = false;
+  o.quantize = QuantizeMode::Int16;
+  // Any tolerance accepts the codes: the caller's full-pose check decides.
+  Candidate c = compress_linear(cleaned[i], std::numbers::pi, false, o, &memos[i]);
+  const CompressMemo::Search& s = memos[i].search(Encoding::Int16, true);
+  if (c.encoding != Encoding::Int16 || !s.done) return std::nullopt;
+  return std::pair{std::move(c), s.played_error + s.length_error};
 }
 
 // The source's own storage, when it is no larger than `c` (ties keep the source).

@@ -68,6 +68,11 @@ struct Compressor {
   // One track compressed within `tol` (its node's tolerance), as the pipeline stores it.
   Candidate compress_one(std::size_t i, double tol) const;
 
+  // LINEAR track i with every key in 16-bit codes whatever its tolerance (the memo's every-key
+  // search), and the angle those codes err by as a player plays them (length error included);
+  // nullopt where no code fits some key. Only the full pose can say whether it may be written.
+  std::optional<std::pair<Candidate, double>> every_key_int16(std::size_t i) const;
+
   std::vector<Candidate> run(std::span<const NodeTolerance> tols) const;
 
   // What every set of tracks goes through once its tracks are compressed (run() does it; so

@@ -10,6 +10,7 @@
 
 #include "rotclean/gltf_io.hpp"
 #include "rotclean/metric.hpp"
+#include "rotclean/quantize.hpp"
 #include "rotclean/quat.hpp"
 #include "rotclean/skeleton.hpp"
 #include "test_util.hpp"
@@ -24,7 +25,8 @@ using test::testdata;
 
 // Per node, the worst object-space error of `out` against `src` (source keys normalized, as
 // the report defines the reference), for one player, on a 1 kHz grid.
-std::vector<double> node_errors_mm(const Document& src, const Document& out, Blend player) {
+std::vector<double> node_errors_mm(const Document& src, const Document& out, Blend player,
+                                   bool as_decoded = false) {
   const Skeleton skeleton = make_skeleton(src);
   std::vector<double> worst(src.nodes.size(), 0.0);
   for (std::size_t a = 0; a < src.animations.size(); ++a) {
@@ -57,6 +59,7 @@ std::vector<double> node_errors_mm(const Document& src, const Document& out, Ble
     MeasureOptions mo;
     mo.grid_hz = 1000.0;
     mo.candidate_blend = player;
+    mo.candidate_as_decoded = as_decoded;
     const std::vector<NodeError> e = measure(skeleton, s, ref, cand, mo);
     for (std::size_t v = 0; v < e.size(); ++v) worst[v] = std::max(worst[v], e[v].max_object_mm);
   }
@@ -96,6 +99,50 @@ TEST(CompressCli, JointErrorHoldsTheTighterBoundAtThatJoint) {
   EXPECT_LE(max_of(e_tight), 0.5);
   EXPECT_GT(e_loose[static_cast<std::size_t>(foot)], 0.02) << "the test needs a loose foot";
   EXPECT_LE(e_tight[static_cast<std::size_t>(foot)], 0.02);
+}
+
+// No track is left in floats where every key in shorts would store fewer bytes and still hold
+// the budget for both slerp players (keys as decoded, as three.js plays them, and normalized):
+// after the final check the compression stage tries those shorts. Fox at 2 mm left two such
+// tracks in floats before it did (animation 0, channels 14 and 17: 1.86 mm in shorts). Each
+// float track of animation 0 is replaced here by the source's keys rounded to shorts and
+// measured on the final check's grid; it must go over the budget (the remaining ones err 3.2 mm
+// and more). Not asserted for the other animations: animation 2's channel 4 holds 1.93 mm with
+// plain rounding but 2.24 mm with the codes the code search picks (it minimizes each key's
+// angle, not the length error a player that does not renormalize adds), so it stays float.
+TEST(CompressCli, NoFloatTrackLeftWhereEveryKeyShortsHoldTheBudget) {
+  TempDir dir;
+  const double budget = 2.0;
+  const Document src = load(testdata("Fox/Fox.glb"));
+  const Document out = load(clean(dir, "Fox/Fox.glb", {"--max-error-mm", "2"}));
+  auto shorts = [](glm::quat q) {
+    auto r = [](float c) { return decode_snorm16(encode_snorm16(c)); };
+    return glm::quat(r(q.w), r(q.x), r(q.y), r(q.z));
+  };
+  int checked = 0;
+  for (std::size_t a = 0; a < 1; ++a) {
+    const Animation& sa = src.animations.at(a);
+    for (std::size_t i = 0; i < out.animations[a].rotations.size(); ++i) {
+      const RotationChannel& rc = out.animations[a].rotations[i];
+      auto s = std::find_if(sa.rotations.begin(), sa.rotations.end(),
+                            [&](const RotationChannel& r) { return r.node == rc.node; });
+      ASSERT_NE(s, sa.rotations.end());
+      const std::size_t n = s->track.times.size(), k = rc.track.times.size();
+      // Values and times of each: shorts at every key must store less than the floats do.
+      if (rc.encoding != Encoding::Float || k < 2 || 12 * n >= 20 * k) continue;
+      Document trial = out;
+      RotationTrack t = s->track;
+      normalize_keys(t.values);
+      make_continuous(t.values);
+      for (glm::quat& q : t.values) q = shorts(q);
+      trial.animations[a].rotations[i].track = t;
+      const double err = std::max(max_of(node_errors_mm(src, trial, Blend::Slerp, false)),
+                                  max_of(node_errors_mm(src, trial, Blend::Slerp, true)));
+      EXPECT_GT(err, budget) << "animation " << a << " channel " << i << " fits in shorts";
+      ++checked;
+    }
+  }
+  std::printf("%d float track(s) that shorts would store smaller, each over the budget\n", checked);
 }
 
 TEST(CompressCli, UnknownJointNameIsAUsageError) {
