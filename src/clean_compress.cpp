@@ -7,9 +7,10 @@
 //   3. a second pass weighs down the nodes whose error buys no bytes, and the smaller pass is
 //      kept; greedy promotions then double single tracks' tolerances where that saves bytes,
 //      and float tracks just under the integer step are rescued (given the tolerance their
-//      integer keys need, the chains that go over tightened to pay for it);
+//      integer keys need, the chains that go over tightened to pay for it: clean_rescue.cpp);
 //   4. the final full pose (dense grid plus a 1 kHz grid) is checked: nodes over their bound
-//      tighten their chains and everything is compressed again.
+//      tighten their chains and everything is compressed again; float tracks left whose
+//      every-key 16-bit codes store less then get them where the full pose still holds.
 #include "clean_compress.hpp"
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include <optional>
 #include <set>
 
+#include "clean_steering.hpp"
 #include "clean_tracks.hpp"
 #include "content_set.hpp"
 #include "measure_subset.hpp"
@@ -32,10 +34,8 @@ namespace rotclean::detail {
 
 namespace {
 
-constexpr double kTarget = 0.95;       // refinement keeps the full pose within 95 % of a bound
-constexpr double kFinalGridHz = 1000;  // the final check also samples on a 1 kHz grid
-constexpr double kMaxScale = 64.0;     // refine_budget's common scale: doubled up to this
-constexpr int kBisections = 3;         // then bisected at most this often
+constexpr double kMaxScale = 64.0;  // refine_budget's common scale: doubled up to this
+constexpr int kBisections = 3;      // then bisected at most this often
 // ... while the interval could still save this share of the stored bytes (the passing end's
 // bytes less the failing end's: on dense noisy capture every key stays and the ends differ by
 // a few bytes, and each bisection step costs a full evaluation).
@@ -44,20 +44,12 @@ constexpr int kTightenRounds = 4;
 constexpr int kLoosenRounds = 2;
 constexpr std::size_t kPromotions = 4;
 constexpr double kMinTakerGain = 2.5;  // weighted over equal split tolerance, for some taker
-constexpr double kHuge = 1e30;
-constexpr int kRescueSteps = 10;  // rescue tolerances up to 2^5 = 32 times a float track's own
-constexpr std::size_t kRescueSingles = 3;
-constexpr std::size_t kRescueLeaveOneOut = 6;
-constexpr double kRescueSlack = 2.0;
-constexpr double kRescueGain = 0.98;  // a tighter f must cut the worst ratio by 2 % to go on
-constexpr int kRescueRounds = 4;
-constexpr double kRescueSafety = 0.93;        // tighten to 93 % of a bound, under kTarget
-constexpr int kRescueIdleRounds = 6;          // extra rounds whose tightening changed nothing
-constexpr std::size_t kFallbackSingles = 16;  // integer_fallback's tracks tried one by one
 constexpr std::size_t kCurveCacheBytes = std::size_t{64} << 20;
 // The metric the budget mark was measured with: 2 plays decoded keys as three.js does (length
 // errors count). Files marked under an older metric are compressed again, not kept.
 constexpr int kMetricVersion = 2;
+
+}  // namespace
 
 std::vector<double> object_mm(const std::vector<NodeError>& errors) {
   std::vector<double> mm;
@@ -143,13 +135,7 @@ void loosen(const Skeleton& skeleton, const BudgetOptions& bo, const std::vector
   }
 }
 
-// One way of spending the budget: the tracks and tolerances refinement and loosening kept.
-struct Pass {
-  std::vector<Candidate> cands;
-  std::vector<NodeTolerance> tols;
-  double scale = 1.0;
-  int evaluations = 0;
-};
+namespace {
 
 // The split bo gives, loosened by one factor (refine_budget) and then node by node (loosen)
 // while the full pose stays within kTarget of every bound.
@@ -276,184 +262,6 @@ int promote(const Compressor& comp, const std::vector<double>& bound, Pass& pass
   return evaluations;
 }
 
-// Float tracks whose stored bytes would halve at a looser tolerance (the integer encodings need
-// a track-specific tolerance: the code search's worst key, length error included). Per such
-// track, the first tolerance on a grid of steps of sqrt(2) (up to kRescueSpan times its own)
-// that stores it in integers with fewer bytes, and that candidate.
-struct Rescue {
-  std::size_t track = 0;
-  Candidate looser;
-  std::size_t saving = 0;
-};
-
-// The largest tolerance node `a` could take if it alone erred, the split's guaranteed bound
-// allowing kRescueSlack times every vertex bound (the bound is a sum over the chain, exact for a
-// straight chain; a rescue beyond it cannot hold however the others are tightened).
-double alone_limit_rad(const Skeleton& skeleton, const std::vector<double>& bound, double shell_mm,
-                       std::size_t a) {
-  std::vector<double> angle(skeleton.parent.size(), 0.0);
-  angle[a] = std::numbers::pi / 3.0;  // a chord of 1
-  const std::vector<double> unit = object_error_bound_mm(skeleton, angle, shell_mm);
-  double chord = 2.0;
-  for (std::size_t v = 0; v < unit.size() && v < bound.size(); ++v)
-    if (unit[v] > 0.0) chord = std::min(chord, kRescueSlack * bound[v] / unit[v]);
-  return 2.0 * std::asin(0.5 * chord);
-}
-
-std::vector<Rescue> find_rescues(const Compressor& comp, const Pass& pass,
-                                 const std::vector<double>& bound) {
-  const std::size_t tracks = comp.cleaned.size();
-  std::vector<Rescue> found(tracks);
-  detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
-    const Candidate& c = pass.cands[i];
-    if (c.encoding != Encoding::Float || c.tolerance_rad <= 0.0 || c.dropped || c.constant) return;
-    const auto node = static_cast<std::size_t>(comp.anim.rotations[i].node);
-    const double limit = alone_limit_rad(comp.skeleton, bound, comp.options.shell_mm, node);
-    for (int k = 1; k <= kRescueSteps; ++k) {
-      const double tol = c.tolerance_rad * std::pow(2.0, 0.5 * k);
-      if (tol > std::sqrt(2.0) * limit) return;  // the step before it failed
-      Candidate l = comp.compress_one(i, tol);
-      if (l.encoding == Encoding::Float || candidate_bytes(l) >= candidate_bytes(c)) continue;
-      const std::size_t saving = candidate_bytes(c) - candidate_bytes(l);
-      found[i] = Rescue{i, std::move(l), saving};
-      return;
-    }
-  });
-  std::vector<Rescue> out;
-  for (Rescue& r : found)
-    if (r.saving > 0) out.push_back(std::move(r));
-  std::stable_sort(out.begin(), out.end(),
-                   [](const Rescue& a, const Rescue& b) { return a.saving > b.saving; });
-  return out;
-}
-
-// The pass's tolerances with the nodes of `set` at least at their rescue tolerance.
-std::vector<NodeTolerance> with_rescues(const Compressor& comp, std::vector<NodeTolerance> tols,
-                                        const std::vector<const Rescue*>& set) {
-  for (const Rescue* r : set) {
-    const auto node = static_cast<std::size_t>(comp.anim.rotations[r->track].node);
-    tols[node].angle_rad = std::max(tols[node].angle_rad, r->looser.tolerance_rad);
-  }
-  return tols;
-}
-
-// Joint reallocation at the integer step: a float track just under it cannot be promoted alone
-// when the full pose has no slack, so it is given its rescue tolerance and the chains of the
-// nodes that go over their bound are tightened (the rescued nodes excepted) until the full pose
-// holds within kTarget, the trial stops storing fewer bytes, or tightening stops paying (the
-// worst ratio falls by less than 2 %). First every rescuable track at once, then one by one; a
-// kept trial is loosened again.
-int rescue_floats(const Skeleton& skeleton, const BudgetOptions& bo,
-                  const std::vector<double>& bound, const Compressor& comp, Pass& pass) {
-  const std::vector<Rescue> rescues = find_rescues(comp, pass, bound);
-  if (rescues.empty()) return 0;
-  std::vector<std::vector<const Rescue*>> sets(1);
-  for (const Rescue& r : rescues) sets[0].push_back(&r);
-  // Then all but one (the one left out may be the one whose own error the others cannot pay
-  // for), for a few rescues, and then one at a time.
-  if (rescues.size() > 2 && rescues.size() <= kRescueLeaveOneOut)
-    for (std::size_t out = rescues.size(); out-- > 0;) {
-      sets.emplace_back();
-      for (std::size_t k = 0; k < rescues.size(); ++k)
-        if (k != out) sets.back().push_back(&rescues[k]);
-    }
-  if (rescues.size() > 1)
-    for (std::size_t k = 0; k < rescues.size() && k < kRescueSingles; ++k)
-      sets.push_back({&rescues[k]});
-  int evaluations = 0;
-  std::set<std::size_t> done;
-  for (const auto& set : sets) {
-    if (std::any_of(set.begin(), set.end(), [&](const Rescue* r) { return done.count(r->track); }))
-      continue;
-    const std::size_t before = stored_bytes(pass.cands);
-    std::vector<NodeTolerance> tols = with_rescues(comp, pass.tols, set);
-    double last = kHuge;
-    for (int round = 0, idle = 0; round < kRescueRounds + idle; ++round) {
-      std::vector<Candidate> trial = comp.run(tols);
-      if (stored_bytes(trial) >= before) break;
-      ++evaluations;
-      std::vector<double> mm = object_mm(comp.measure(trial, 0.0));
-      const double ratio = worst_ratio(mm, bound);
-      // Within kTarget it is kept and loosened; between kTarget and the bound, the final check's
-      // own grid decides, and it is kept as it is.
-      const bool holds = ratio <= kTarget;
-      bool final_holds = false;
-      if (!holds && ratio <= 1.0) {
-        ++evaluations;
-        final_holds = within(object_mm(comp.measure(trial, kFinalGridHz)), bound, 1.0);
-      }
-      if (holds || final_holds) {
-        pass.tols = std::move(tols);
-        pass.cands = std::move(trial);
-        for (const Rescue* r : set) done.insert(r->track);
-        if (holds)
-          loosen(skeleton, bo, bound, comp, std::move(mm), pass.tols, pass.cands, evaluations);
-        break;
-      }
-      // Tightening that changed no track's storage (tracks at their encoding's floor, which only
-      // a further step pushes over) is not a round that failed to pay: it goes on, a few times.
-      if (ratio == last && idle < kRescueIdleRounds) {
-        ++idle;
-      } else if (ratio > kRescueGain * last) {
-        break;
-      }
-      last = ratio;
-      tighten(skeleton, mm, bo, tols, kRescueSafety);
-      tols = with_rescues(comp, std::move(tols), set);
-    }
-  }
-  return evaluations;
-}
-
-// After the final check: its tightening rounds (and a split that gives a node less than the
-// 16-bit step) can leave a track in floats whose every-key 16-bit codes store fewer bytes, which
-// makes a looser budget store more than a tighter one. Such tracks get those codes, all at once
-// and then (up to kFallbackSingles) one by one from the largest saving, where the full pose still
-// holds on the final grid.
-// A track whose codes err more than it could take alone (alone_limit_rad) is not tried.
-int integer_fallback(const Compressor& comp, const std::vector<double>& bound, Pass& pass,
-                     std::vector<NodeError>& errors) {
-  const std::size_t tracks = comp.cleaned.size();
-  std::vector<std::optional<Candidate>> alt(tracks);
-  std::vector<std::size_t> saving(tracks, 0);
-  detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
-    const Candidate& c = pass.cands[i];
-    if (c.encoding != Encoding::Float || c.constant || c.dropped || c.tolerance_rad <= 0.0 ||
-        (i < comp.stored.size() && comp.stored[i].keep))
-      return;
-    auto found = comp.every_key_int16(i);
-    if (!found || candidate_bytes(found->first) >= candidate_bytes(c)) return;
-    const auto node = static_cast<std::size_t>(comp.anim.rotations[i].node);
-    if (found->second > alone_limit_rad(comp.skeleton, bound, comp.options.shell_mm, node)) return;
-    found->first.tolerance_rad = c.tolerance_rad;
-    saving[i] = candidate_bytes(c) - candidate_bytes(found->first);
-    alt[i] = std::move(found->first);
-  });
-  std::vector<std::size_t> order;
-  for (std::size_t i = 0; i < tracks; ++i)
-    if (alt[i]) order.push_back(i);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return saving[a] > saving[b]; });
-  std::vector<std::vector<std::size_t>> sets;
-  if (!order.empty()) sets.push_back(order);
-  for (std::size_t k = 0; order.size() > 1 && k < order.size() && k < kFallbackSingles; ++k)
-    sets.push_back({order[k]});
-  int evaluations = 0;
-  for (const std::vector<std::size_t>& set : sets) {
-    std::vector<Candidate> trial = pass.cands;
-    for (std::size_t i : set)
-      if (trial[i].encoding == Encoding::Float) trial[i] = *alt[i];
-    comp.finish(trial, !comp.options.shared_times);
-    if (stored_bytes(trial) >= stored_bytes(pass.cands)) continue;
-    ++evaluations;
-    std::vector<NodeError> e = comp.measure(trial, kFinalGridHz);
-    if (!within(object_mm(e), bound, 1.0)) continue;
-    pass.cands = std::move(trial);
-    errors = std::move(e);
-  }
-  return evaluations;
-}
-
 // One memo per track. The tracks' source curves stay in them between tolerances while all of
 // them together hold at most kCurveCacheBytes (a long clip builds them again at every call:
 // about 200 bytes a key).
@@ -466,6 +274,44 @@ std::vector<CompressMemo> make_memos(std::span<const RotationTrack> cleaned,
     if (t.interpolation == Interpolation::Linear) bytes += source_curve_bytes(t.times.size(), sub);
   for (CompressMemo& m : memos) m.keep_curve = bytes <= kCurveCacheBytes;
   return memos;
+}
+
+// The final check: the full pose on the dense grid and at 1 kHz; nodes over their bound tighten
+// their chains and everything is compressed again, up to kTightenRounds times. `errors` holds
+// the last measurement. Returns the evaluations made.
+int final_check(const Skeleton& skeleton, const BudgetOptions& bo, const std::vector<double>& bound,
+                const Compressor& comp, Pass& pass, std::vector<NodeError>& errors) {
+  int evaluations = 0;
+  for (int round = 0;; ++round) {
+    errors = comp.measure(pass.cands, kFinalGridHz);
+    std::vector<double> mm = object_mm(errors);
+    ++evaluations;
+    if (within(mm, bound, 1.0) || round == kTightenRounds) return evaluations;
+    tighten(skeleton, mm, bo, pass.tols, 0.8);
+    pass.cands = comp.run(pass.tols);
+  }
+}
+
+// The pass's tracks into anim.rotations (tracks, encodings, meshopt bits, remove flags and the
+// budget mark) and their outcomes into `outcome`.
+void write_back(Animation& anim, Pass& pass, std::span<const StoredTrack> stored,
+                const CleanOptions& options, AnimationOutcome& outcome) {
+  for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
+    RotationChannel& rc = anim.rotations[i];
+    Candidate& c = pass.cands[i];
+    TrackOutcome t;
+    t.constant = c.constant;
+    t.dropped = c.dropped;
+    t.tolerance_rad = c.tolerance_rad;
+    t.played = c.played();
+    rc.track = std::move(c.write);
+    rc.encoding = c.encoding;
+    rc.meshopt_bits = c.meshopt_bits;
+    rc.remove = c.dropped;
+    const bool kept = i < stored.size() && stored[i].keep;
+    rc.compressed_at = c.tolerance_rad > 0.0 || kept ? budget_key(options) : std::string();
+    outcome.tracks.push_back(std::move(t));
+  }
 }
 
 }  // namespace
@@ -560,38 +406,14 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
   if (reallocate && options.quantize == QuantizeMode::Auto)
     evaluations += rescue_floats(skeleton, bo, bound, comp, pass);
 
-  // The final check: the full pose on the dense grid and at 1 kHz.
   AnimationOutcome outcome;
-  for (int round = 0;; ++round) {
-    outcome.errors = comp.measure(pass.cands, final_grid_hz(anim));
-    std::vector<double> mm = object_mm(outcome.errors);
-    ++evaluations;
-    if (within(mm, bound, 1.0) || round == kTightenRounds) break;
-    tighten(skeleton, mm, bo, pass.tols, 0.8);
-    pass.cands = comp.run(pass.tols);
-  }
+  evaluations += final_check(skeleton, bo, bound, comp, pass, outcome.errors);
   if (reallocate && options.quantize == QuantizeMode::Auto &&
       within(object_mm(outcome.errors), bound, 1.0))
     evaluations += integer_fallback(comp, bound, pass, outcome.errors);
-
   outcome.budget_scale = pass.scale;
   outcome.evaluations = evaluations;
-  for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
-    RotationChannel& rc = anim.rotations[i];
-    Candidate& c = pass.cands[i];
-    TrackOutcome t;
-    t.constant = c.constant;
-    t.dropped = c.dropped;
-    t.tolerance_rad = c.tolerance_rad;
-    t.played = c.played();
-    rc.track = std::move(c.write);
-    rc.encoding = c.encoding;
-    rc.meshopt_bits = c.meshopt_bits;
-    rc.remove = c.dropped;
-    const bool kept = i < stored.size() && stored[i].keep;
-    rc.compressed_at = c.tolerance_rad > 0.0 || kept ? budget_key(options) : std::string();
-    outcome.tracks.push_back(std::move(t));
-  }
+  write_back(anim, pass, stored, options, outcome);
   return outcome;
 }
 
