@@ -168,6 +168,9 @@ struct Builder {
   // The track's keys as xyzw floats (CUBICSPLINE: in-tangent, value, out-tangent), checked.
   std::vector<float> rotation_floats(const RotationTrack& t, const std::string& ctx) const;
 
+  // The track's keys (and tangents) match its times and are finite; an internal error if not.
+  void check_rotation_keys(const RotationTrack& t, const std::string& ctx) const;
+
   // Shorts through the meshopt QUATERNION filter, r.meshopt_bits per component.
   int add_filtered_rotation(const RotationChannel& r, json a, const std::string& ctx);
 

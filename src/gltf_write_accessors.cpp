@@ -155,11 +155,23 @@ int Builder::add_times(const std::vector<float>& times, const std::string& ctx) 
   return add_accessor(std::move(a), std::move(bytes), animation_storage(4));
 }
 
-std::vector<float> Builder::rotation_floats(const RotationTrack& t, const std::string& ctx) const {
+void Builder::check_rotation_keys(const RotationTrack& t, const std::string& ctx) const {
   const bool cubic = t.interpolation == Interpolation::CubicSpline;
   if (t.values.size() != t.times.size() || (cubic && (t.in_tangents.size() != t.times.size() ||
                                                       t.out_tangents.size() != t.times.size())))
     internal(ctx + ": the track's values and times do not match");
+  auto finite = [](const glm::quat& q) {
+    return std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && std::isfinite(q.w);
+  };
+  // Tangents are written (and checked) for CUBICSPLINE only.
+  for (const std::vector<glm::quat>* keys : {&t.values, &t.in_tangents, &t.out_tangents})
+    if ((keys == &t.values || cubic) && !std::all_of(keys->begin(), keys->end(), finite))
+      internal(ctx + ": the track has a non-finite value");
+}
+
+std::vector<float> Builder::rotation_floats(const RotationTrack& t, const std::string& ctx) const {
+  const bool cubic = t.interpolation == Interpolation::CubicSpline;
+  check_rotation_keys(t, ctx);
   std::vector<float> c;
   c.reserve(t.values.size() * (cubic ? 12 : 4));
   auto put = [&](const glm::quat& q) {
@@ -171,8 +183,6 @@ std::vector<float> Builder::rotation_floats(const RotationTrack& t, const std::s
     put(t.values[k]);
     if (cubic) put(t.out_tangents[k]);
   }
-  for (float v : c)
-    if (!std::isfinite(v)) internal(ctx + ": the track has a non-finite value");
   return c;
 }
 
@@ -195,15 +205,12 @@ int Builder::add_filtered_rotation(const RotationChannel& r, json a, const std::
 
 int Builder::add_rotation_output(const RotationChannel& r, const std::string& ctx) {
   const bool cubic = r.track.interpolation == Interpolation::CubicSpline;
+  static const bool xyzw = quats_are_xyzw_floats();
   if (r.encoding == Encoding::Float && !cubic && animation_storage(16).meshopt_stride == 0 &&
-      quats_are_xyzw_floats()) {
+      xyzw) {
     // The accessor's bytes are the track's own floats: written from there, not copied.
     const RotationTrack& t = r.track;
-    if (t.values.size() != t.times.size())
-      internal(ctx + ": the track's values and times do not match");
-    for (const glm::quat& q : t.values)
-      if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z) || !std::isfinite(q.w))
-        internal(ctx + ": the track has a non-finite value");
+    check_rotation_keys(t, ctx);
     json a = {{"count", t.values.size()}, {"type", "VEC4"}, {"componentType", detail::kFloat}};
     if (!r.compressed_at.empty()) a["extras"] = {{"rotclean_budget", r.compressed_at}};
     return add_borrowed_accessor(std::move(a),
