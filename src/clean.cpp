@@ -268,13 +268,13 @@ void clean_channel(CleanRun& run, AnimationRun& a, std::size_t ri, RotationChann
   ChannelReport cr = report_source(run, a, ri, rc);
   cr.normalized = normalize_source(run, a, rc, source);
   const bool short_arc = source.interpolation != Interpolation::CubicSpline;
-  if (short_arc) cr.flips_fixed = count_flips(source.values);
   if (run.options.rate_hz && source.interpolation != Interpolation::Step) {
+    if (short_arc) cr.flips_fixed = count_flips(source.values);
     rc.track = resample(source, a.grid, run.options.interp);
     make_continuous(rc.track.values);  // resample promises it; cheap to be sure
   } else {
     rc.track = source;
-    if (short_arc) make_continuous(rc.track.values);
+    if (short_arc) cr.flips_fixed = make_continuous(rc.track.values);  // the source's flips
     // A long clip's keys are most of the memory: one copy serves as both where it can.
     if (plays_same_up_to_signs(rc.track.values, source.values)) {
       source = RotationTrack{};

@@ -1,8 +1,9 @@
-// normalize_keys and make_continuous (see quat.hpp), bit-identical to the exact scalar routines
-// in quat.cpp (detail::*_reference). On x86-64 CPUs with AVX2 and FMA, kernels over blocks of 64
-// keys prove what the reference would do and skip it (about 0.4 of memcpy's bandwidth on the
-// 60 s clip: bench_quat.cpp); keys or blocks they cannot prove, and other CPUs, take the exact
-// path below, which is the reference's arithmetic, vectorized.
+// normalize_keys and make_continuous, and the two in one pass (see quat.hpp), bit-identical to
+// the exact scalar routines in quat.cpp (detail::*_reference). On x86-64 CPUs with AVX2 and FMA,
+// kernels over blocks of 64 keys prove what the reference would do and skip it (on the 60 s
+// clip, bench_quat.cpp: about 0.4 of memcpy's bandwidth as two passes, 0.6 in one); keys or
+// blocks they cannot prove, and other CPUs, take the exact path below, which is the reference's
+// arithmetic, vectorized.
 //
 // Why the exact path is exact:
 // - Normalizing: for float components the squares and their sum can neither under- nor overflow
@@ -38,12 +39,16 @@
 //   its dot with the next key, so key i is negated iff an odd number of the block's dots up to i
 //   (the first with the final previous key, the others with the keys as they were) is negative:
 //   a prefix XOR. Blocks that fail the proof take the exact path.
+// - In one pass: a block the normalizing certificate proves unchanged and in class holds unit
+//   keys (components below 2) whose float dots, the first with the final key before, are all
+//   above 2e-5 > 2^-18 in magnitude, so the same dots prove the continuity signs.
 // The kernels' arithmetic is a proof only: every output byte is the reference's, whatever the CPU.
 #include <algorithm>
 #include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 #include "quat_exact.hpp"
 #include "rotclean/quat.hpp"
@@ -315,14 +320,17 @@ ROTCLEAN_AVX2_FMA inline unsigned unchanged_lanes(const float* f) {
 struct Certificate {
   std::uint64_t unchanged = 0;  // normalizing leaves the key as it is
   std::uint64_t pair = 0;       // |float dot| with the key before, as in memory, > kPairDot
+  std::uint64_t negative = 0;   // that float dot is negative
 };
 
 ROTCLEAN_AVX2_FMA Certificate certify_block(const glm::quat* keys) {
   const float* f = reinterpret_cast<const float*>(keys);
   Certificate c;
   for (unsigned g = 0; g < 8; ++g, f += 4 * kGroup) {
-    const __m256 big = _mm256_cmp_ps(abs_ps(pair_dots(f)), _mm256_set1_ps(kPairDot), _CMP_GT_OQ);
+    const __m256 dots = pair_dots(f);
+    const __m256 big = _mm256_cmp_ps(abs_ps(dots), _mm256_set1_ps(kPairDot), _CMP_GT_OQ);
     c.pair |= std::uint64_t(unsigned(_mm256_movemask_ps(big))) << 8 * g;
+    c.negative |= std::uint64_t(unsigned(_mm256_movemask_ps(dots))) << 8 * g;
     c.unchanged |= std::uint64_t(unchanged_lanes(f)) << 8 * g;
   }
   return c;
@@ -452,9 +460,90 @@ std::size_t continuity_fast(std::span<glm::quat> keys, std::size_t& flips, Compo
   }
   return base;
 }
+
+// The fused pass (normalize_and_make_continuous): block by block, normalizing and then the
+// continuity step, which is exact whatever the blocks (each key is compared with the final key
+// before it). Normalizing a block reads the key before it as normalizing left it, so a key the
+// continuity step negated is negated back for that read (keys_before_unflipped).
+struct Fused {
+  std::span<glm::quat> keys;
+  NormalizedContinuous out;
+  PairState st;
+  Normalized blk;
+  Components comp;
+  signed char sign[kBlock + 1];
+  bool last_flipped = false;  // the continuity step negated the key before the next block
+
+  template <class Fn>
+  void with_previous_unflipped(std::size_t base, Fn&& normalize) {
+    const bool flip = base > 0 && last_flipped;
+    if (flip) keys[base - 1] = -keys[base - 1];
+    normalize();
+    if (flip) keys[base - 1] = -keys[base - 1];
+  }
+
+  // The continuity step over [base, base + n) (n <= kBlock), remembering whether the last key
+  // was negated.
+  void continuity(std::size_t base, std::size_t n) {
+    const glm::quat before = keys[base + n - 1];
+    out.flips += continuity_range(keys, base, n, comp, sign);
+    last_flipped = std::memcmp(&before, &keys[base + n - 1], sizeof before) != 0;
+  }
+
+  // One kernel block at base (base >= kGroup): when the certificate proves normalizing changes
+  // nothing, its dots (unit keys, |dot| > kPairDot > kSignProof, the first with the final key
+  // before) also prove every sign, and the flips follow from them.
+  void fast_block(std::size_t base) {
+    const Certificate c = certify_block(keys.data() + base);
+    std::uint64_t negative = c.negative;
+    if ((c.unchanged & c.pair) == ~std::uint64_t(0) && st.prev_ok && !st.prev_nudged) {
+      st = {keys[base + kFast - 1], true, false};
+    } else {
+      with_previous_unflipped(base, [&] { patch_block(keys, base, c, st, out.normalized); });
+      const Signs s = sign_block(keys.data() + base);
+      if (!s.proven) return continuity(base, kFast);
+      negative = s.negative;
+    }
+    if (negative == 0) {
+      last_flipped = false;
+      return;
+    }
+    negative = in_key_order(negative);
+    out.flips += negate_flips(keys.data() + base, negative);
+    last_flipped = std::popcount(negative) % 2 == 1;  // the prefix XOR's last bit
+  }
+
+  void run() {
+    const std::size_t n = keys.size();
+    normalize_range(keys, 0, kGroup, blk, st, out.normalized);
+    continuity(1, kGroup - 1);
+    std::size_t base = kGroup;
+    for (; base + kFast <= n; base += kFast) fast_block(base);
+    for (; base < n; base += kBlock) {
+      const std::size_t m = std::min(kBlock, n - base);
+      with_previous_unflipped(base,
+                              [&] { normalize_range(keys, base, m, blk, st, out.normalized); });
+      continuity(base, m);
+    }
+  }
+};
 #endif
 
 }  // namespace
+
+NormalizedContinuous normalize_and_make_continuous(std::span<glm::quat> keys) {
+#if ROTCLEAN_X86_KERNELS
+  if (have_avx2_fma() && keys.size() >= kGroup + kFast) {
+    Fused f{keys, {}, {}, {}, {}, {}};
+    f.run();
+    return f.out;
+  }
+#endif
+  NormalizedContinuous out;
+  out.normalized = normalize_keys(keys);
+  out.flips = make_continuous(keys);
+  return out;
+}
 
 NormalizeResult normalize_keys(std::span<glm::quat> keys) {
   NormalizeResult result;

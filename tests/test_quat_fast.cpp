@@ -1,8 +1,8 @@
-// normalize_keys and make_continuous (fast paths, quat_fast.cpp) against the exact scalar
-// routines they replace (detail::*_reference in quat.cpp): bit-identical keys, the same counts and
-// the same first bad key, on random tracks and on adversarial ones (dot products at or within
-// rounding of zero, non-unit, denormal, huge, zero and non-finite keys), placed across the
-// 256-key block boundaries too.
+// normalize_keys, make_continuous and the two in one pass (fast paths, quat_fast.cpp) against the
+// exact scalar routines they replace (detail::*_reference in quat.cpp): bit-identical keys, the
+// same counts and the same first bad key, on random tracks and on adversarial ones (dot products
+// at or within rounding of zero, non-unit, denormal, huge, zero and non-finite keys), placed
+// across the 256-key block boundaries too.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -26,11 +26,19 @@ bool same_bits(const std::vector<glm::quat>& a, const std::vector<glm::quat>& b)
 void expect_same(const std::vector<glm::quat>& keys, const char* what) {
   std::vector<glm::quat> fast = keys, ref = keys;
   const NormalizeResult f = normalize_keys(fast), r = detail::normalize_keys_reference(ref);
+  std::vector<glm::quat> ref_copy = ref;  // normalized by the reference, for the fused pass
   EXPECT_EQ(f.off_unit, r.off_unit) << what;
   EXPECT_EQ(f.bad_key, r.bad_key) << what;
   EXPECT_TRUE(same_bits(fast, ref)) << what << ": normalize_keys differs";
   EXPECT_EQ(make_continuous(fast), detail::make_continuous_reference(ref)) << what;
   EXPECT_TRUE(same_bits(fast, ref)) << what << ": make_continuous differs";
+  // Both in one pass.
+  std::vector<glm::quat> fused = keys;
+  const NormalizedContinuous nc = normalize_and_make_continuous(fused);
+  EXPECT_EQ(nc.normalized.off_unit, r.off_unit) << what;
+  EXPECT_EQ(nc.normalized.bad_key, r.bad_key) << what;
+  EXPECT_EQ(nc.flips, detail::make_continuous_reference(ref_copy)) << what;
+  EXPECT_TRUE(same_bits(fused, ref_copy)) << what << ": normalize_and_make_continuous differs";
   // Continuity alone, on keys that were not normalized first.
   std::vector<glm::quat> cf = keys, cr = keys;
   EXPECT_EQ(make_continuous(cf), detail::make_continuous_reference(cr)) << what;
@@ -211,4 +219,30 @@ TEST(QuatFast, KernelBlocksMatchTheReferenceOnMixedTracks) {
     chain[i] = r;
   }
   expect_same(chain, "near-orthogonal chain");
+}
+
+TEST(QuatFast, FusedPassAtKernelBlockEdgesMatchesTheReference) {
+  // The fused pass negates a block's keys before it normalizes the next block, whose first key
+  // reads the one before it: a flip on the last key of a kernel block (keys 8 + 64 m - 1), then
+  // a key within rounding of orthogonal to it, whose sign class that read decides.
+  std::mt19937 rng(7);
+  std::normal_distribution<float> n;
+  int cases = 0;
+  for (int m : {1, 2, 5})
+    for (int ulps = -3; ulps <= 3; ++ulps)
+      for (int axis = 0; axis < 4; ++axis) {
+        std::vector<glm::quat> keys(8 + 64 * 8 + 100);
+        glm::quat prev = q(0, 0, 0, 1);
+        for (auto& k : keys) {
+          k = prev * q(0.02f * n(rng), 0.02f * n(rng), 0.02f * n(rng), 1.0f);
+          normalize_exact(k);
+          prev = k;
+        }
+        const std::size_t edge = 8 + 64 * std::size_t(m) - 1;
+        keys[edge] = -keys[edge];
+        keys[edge + 1] = near_orthogonal(keys[edge], ulps, axis);
+        expect_same(keys, "flip at a kernel block's edge");
+        ++cases;
+      }
+  EXPECT_EQ(cases, 84);
 }

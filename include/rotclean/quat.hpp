@@ -34,6 +34,14 @@ NormalizeResult normalize_keys(std::span<glm::quat> keys);
 // Returns the number of keys negated. Exact for LINEAR and STEP playback.
 std::size_t make_continuous(std::span<glm::quat> keys);
 
+// normalize_keys and then make_continuous, in one pass over the keys: the same keys and counts,
+// with the keys read from memory once.
+struct NormalizedContinuous {
+  NormalizeResult normalized;
+  std::size_t flips = 0;
+};
+NormalizedContinuous normalize_and_make_continuous(std::span<glm::quat> keys);
+
 // Whether keys `b` are keys `a` up to the signs of some keys such that a short-arc player
 // (LINEAR or STEP; normalizing, the short-arc choice and slerp's weights are all symmetric in a
 // key's sign, and a rotation matrix is even in q) plays both exactly the same. The one exception,

@@ -1,8 +1,8 @@
 // Normalize + continuity (quaternions/s) against memcpy of the same bytes, on the generated
 // clip's keys (sign flips every 97 keys, a few non-unit keys): `of_memcpy` is the fraction of
 // memcpy's bandwidth reached (issue 10 asks >= 0.5). Each iteration restores the source keys
-// untimed, then runs normalize_keys and make_continuous in place. The reference rows run the
-// exact scalar routines the fast paths replace.
+// untimed, then runs normalize_keys and make_continuous in place (the Fused row: both in one
+// pass). The reference rows run the exact scalar routines the fast paths replace.
 #include <benchmark/benchmark.h>
 
 #include <cstring>
@@ -68,6 +68,11 @@ void BM_NormalizeContinuity(benchmark::State& state) {
   });
 }
 
+// The same work in one pass over the keys (normalize_and_make_continuous).
+void BM_NormalizeContinuityFused(benchmark::State& state) {
+  run(state, [](std::vector<glm::quat>& k) { rotclean::normalize_and_make_continuous(k); });
+}
+
 void BM_NormalizeContinuityReference(benchmark::State& state) {
   run(state, [](std::vector<glm::quat>& k) {
     rotclean::detail::normalize_keys_reference(k);
@@ -78,6 +83,7 @@ void BM_NormalizeContinuityReference(benchmark::State& state) {
 // 16k keys stay in L2; 432,060 are the 60 s clip's (6.9 MB).
 BENCHMARK(BM_Memcpy)->Arg(16384)->Arg(432060);
 BENCHMARK(BM_NormalizeContinuity)->Arg(16384)->Arg(432060);
+BENCHMARK(BM_NormalizeContinuityFused)->Arg(16384)->Arg(432060);
 BENCHMARK(BM_NormalizeContinuityReference)->Arg(16384)->Arg(432060);
 
 }  // namespace
