@@ -70,7 +70,8 @@ set_target_properties(rotclean PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The quaternion fast paths are loops GCC vectorizes only when sqrt need not set errno (they never
 # take the root of a negative number, so results are the same; see src/vector_kernel.hpp).
-set_source_files_properties(src/quat_fast.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+set_source_files_properties(src/quat_fast.cpp src/measure_lanes.cpp PROPERTIES COMPILE_OPTIONS
+                                                                  -fno-math-errno)
 
 # The command line.
 file(GLOB ROTCLEAN_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli/*.cpp)

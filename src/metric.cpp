@@ -1,13 +1,17 @@
 // The error metric (see metric.hpp and DESIGN.md). For every time of the dense grid both versions
 // are posed with the same translations and scales, taken through forward kinematics in double,
 // and each node's six virtual vertices (+-x, +-y, +-z at the shell distance in model space)
-// compared. Storage is sized once; the loop over time does not allocate.
+// compared. Four grid times are taken through forward kinematics at once (measure_lanes.hpp, the
+// scalar arithmetic lane by lane), then folded in time order. Storage is sized once; the loop
+// over time does not allocate.
 #include "rotclean/metric.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 
+#include "measure_lanes.hpp"
 #include "measure_subset.hpp"
 #include "parallel.hpp"
 #include "rotclean/playback.hpp"
@@ -45,39 +49,6 @@ bool plays_as_reference(const Animation& anim, std::span<const RotationTrack* co
       c->times != r.times || c->values.size() != r.values.size())
     return false;
   return plays_same_up_to_signs(c->values, r.values);
-}
-
-// Per node, the reference's world matrix columns scaled so that a unit column reaches the
-// virtual vertex: the vertex along local axis k sits at shell / |column k|, `shell` away from
-// the joint in model space whatever the accumulated scale. 0 marks a degenerate axis (joint
-// only). Computed once per time, shared by every play of the candidate.
-struct VertexAxes {
-  double factor[3];
-};
-
-VertexAxes vertex_axes(const glm::dmat4& a, double shell) {
-  VertexAxes v{};
-  for (int k = 0; k < 3; ++k) {
-    const double column = glm::length(glm::dvec3(a[k]));
-    v.factor[k] = column > 0.0 && std::isfinite(column) ? shell / column : 0.0;
-  }
-  return v;
-}
-
-// Largest displacement of a node's virtual vertices between the world matrices a and b, in
-// scene units: a vertex at +-o along k moves by |D_k o +- D_3| with D = a - b (3x4 part).
-// Squared lengths are compared and one root taken (the root is monotone and correctly rounded,
-// so this is the largest of the lengths exactly).
-double vertex_error(const glm::dmat4& a, const glm::dmat4& b, const VertexAxes& axes) {
-  const glm::dvec3 d3 = glm::dvec3(a[3]) - glm::dvec3(b[3]);
-  double worst = glm::dot(d3, d3);
-  for (int k = 0; k < 3; ++k) {
-    if (axes.factor[k] == 0.0) continue;
-    const glm::dvec3 dk = (glm::dvec3(a[k]) - glm::dvec3(b[k])) * axes.factor[k];
-    const glm::dvec3 plus = dk + d3, minus = dk - d3;
-    worst = std::max({worst, glm::dot(plus, plus), glm::dot(minus, minus)});
-  }
-  return std::sqrt(worst);
 }
 
 // The local rotation angle between the reference's and the candidate's node rotation, in
@@ -232,39 +203,83 @@ struct Measurer {
     }
   }
 
-  BlockResult run(std::span<const float> times) const {
+  // Storage of one block, sized once: kLanes grid times are posed and taken through forward
+  // kinematics together (measure_lanes.hpp), then folded in time order.
+  struct Lanes {
+    std::array<Pose, detail::kLanes> ref;
+    std::vector<std::array<Pose, detail::kLanes>> cand;  // per play
+    std::vector<detail::AffineLanes> world_ref;
+    std::vector<std::vector<detail::AffineLanes>> world_cand;  // per play
+    std::vector<detail::AxesLanes> axes;
+    std::vector<double> mm;  // per play, node and lane
+  };
+
+  Lanes lanes() const {
     const std::size_t n = skeleton.parent.size();
+    Lanes s;
+    s.ref.fill(rest_pose(skeleton));
+    s.cand.assign(plays.size(), s.ref);
+    s.world_ref.resize(n);
+    s.world_cand.assign(plays.size(), std::vector<detail::AffineLanes>(n));
+    s.axes.resize(n);
+    s.mm.assign(plays.size() * n * detail::kLanes, 0.0);
+    return s;
+  }
+
+  // Poses and world matrices of times [0, count) (count <= kLanes; unused lanes repeat the
+  // last time's poses), the axes and every play's vertex errors.
+  void measure_lanes(std::span<const float> times, Cursors& cur, Lanes& s) const {
+    const std::size_t n = skeleton.parent.size(), count = times.size();
     const double shell = options.shell_mm / 1000.0;  // scene units are metres
-    BlockResult out{std::vector<NodeError>(n), std::vector<double>(n, 0.0),
-                    std::vector<float>(n, 0.0f)};
-    Pose ref = rest_pose(skeleton), cand = ref;
-    std::vector<glm::dmat4> world_ref(n), world_cand(n);
-    std::vector<VertexAxes> axes(n);
-    std::vector<double> worst_deg(n);
-    Cursors cur = cursors();
-    for (float t : times) {
-      pose_reference(t, cur.ref, ref);
-      detail::world_matrices(skeleton, ref, world_ref, false, active);
+    std::array<const Pose*, detail::kLanes> pose{};
+    for (std::size_t l = 0; l < detail::kLanes; ++l) {
+      if (l < count) pose_reference(times[l], cur.ref, s.ref[l]);
+      pose[l] = &s.ref[std::min(l, count - 1)];
+    }
+    detail::world_lanes(skeleton, pose, active, s.world_ref);
+    for (std::size_t j = 0; j < n; ++j)
+      if (measured(j)) detail::vertex_axes_lanes(s.world_ref[j], shell, s.axes[j]);
+    for (std::size_t p = 0; p < plays.size(); ++p) {
+      if (!play_differs[p]) continue;
+      for (std::size_t l = 0; l < detail::kLanes; ++l) {
+        Pose& cand = s.cand[p][l];
+        if (l < count) {
+          cand.translation = s.ref[l].translation;
+          cand.scale = s.ref[l].scale;
+          pose_candidate(times[l], plays[p], cur.cand[p], s.ref[l], cand);
+        }
+        pose[l] = &s.cand[p][std::min(l, count - 1)];
+      }
+      detail::world_lanes(skeleton, pose, active, s.world_cand[p]);
       for (std::size_t j = 0; j < n; ++j)
-        if (measured(j)) axes[j] = vertex_axes(world_ref[j], shell);
-      cand.translation = ref.translation;
-      cand.scale = ref.scale;
+        if (measured(j)) {
+          double mm[detail::kLanes];
+          detail::vertex_error_mm_lanes(s.world_ref[j], s.world_cand[p][j], s.axes[j], mm);
+          std::copy(mm, mm + detail::kLanes, &s.mm[(p * n + j) * detail::kLanes]);
+        }
+    }
+  }
+
+  // Folds the lanes into `out` time by time, play by play, node by node: the order a scalar
+  // walk takes (maxima keep their first time on ties).
+  void fold_lanes(std::span<const float> times, const Lanes& s, std::vector<double>& worst_deg,
+                  BlockResult& out) const {
+    const std::size_t n = skeleton.parent.size();
+    for (std::size_t l = 0; l < times.size(); ++l) {
       std::fill(worst_deg.begin(), worst_deg.end(), 0.0);
       for (std::size_t p = 0; p < plays.size(); ++p) {
         if (!play_differs[p]) continue;
-        pose_candidate(t, plays[p], cur.cand[p], ref, cand);
-        detail::world_matrices(skeleton, cand, world_cand, false, active);
         for (std::size_t j = 0; j < n; ++j) {
           if (!measured(j)) continue;
           NodeError& e = out.errors[j];
-          const double mm = 1000.0 * vertex_error(world_ref[j], world_cand[j], axes[j]);
+          const double mm = s.mm[(p * n + j) * detail::kLanes + l];
           if (mm > e.max_object_mm) {
             e.max_object_mm = mm;
-            e.worst_time = t;
+            e.worst_time = times[l];
           }
           if (options.angles && differs[j])
-            worst_deg[j] =
-                std::max(worst_deg[j], local_angle_deg(ref.rotation[j], cand.rotation[j]));
+            worst_deg[j] = std::max(
+                worst_deg[j], local_angle_deg(s.ref[l].rotation[j], s.cand[p][l].rotation[j]));
         }
       }
       if (!options.angles) continue;
@@ -272,9 +287,24 @@ struct Measurer {
         out.angle_sum[j] += worst_deg[j];
         if (worst_deg[j] > out.errors[j].max_angle_deg) {
           out.errors[j].max_angle_deg = worst_deg[j];
-          out.worst_angle_time[j] = t;
+          out.worst_angle_time[j] = times[l];
         }
       }
+    }
+  }
+
+  BlockResult run(std::span<const float> times) const {
+    const std::size_t n = skeleton.parent.size();
+    BlockResult out{std::vector<NodeError>(n), std::vector<double>(n, 0.0),
+                    std::vector<float>(n, 0.0f)};
+    std::vector<double> worst_deg(n);
+    Cursors cur = cursors();
+    Lanes s = lanes();
+    for (std::size_t b = 0; b < times.size(); b += detail::kLanes) {
+      const std::span<const float> batch =
+          times.subspan(b, std::min(detail::kLanes, times.size() - b));
+      measure_lanes(batch, cur, s);
+      fold_lanes(batch, s, worst_deg, out);
     }
     return out;
   }
