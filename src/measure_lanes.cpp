@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <glm/geometric.hpp>
 
+#include "reduce_math.hpp"
 #include "vector_kernel.hpp"
 
 namespace rotclean::detail {
@@ -139,6 +140,66 @@ ROTCLEAN_VECTOR_KERNEL void vertex_error_mm_lanes(const AffineLanes& a, const Af
   for (std::size_t l = 0; l < kLanes; ++l) mm[l] = 1000.0 * std::sqrt(worst[l]);
 }
 
+namespace {
+
+// A lane's bits where `keep`, else those of `other` (a select GCC vectorizes).
+inline double pick(bool keep, double value, double other) {
+  const std::uint64_t m = -std::uint64_t(keep);
+  return std::bit_cast<double>((std::bit_cast<std::uint64_t>(value) & m) |
+                               (std::bit_cast<std::uint64_t>(other) & ~m));
+}
+
+// reduce_detail::normalized of each lane, in place: q / |q|, or the identity for q = 0.
+inline void normalize_lane(double& x, double& y, double& z, double& w) {
+  const double len = std::sqrt((w * w + x * x) + (y * y + z * z));  // glm's quaternion dot
+  const double inv = 1.0 / len;
+  const bool ok = len > 0.0;
+  x = pick(ok, x * inv, 0.0);
+  y = pick(ok, y * inv, 0.0);
+  z = pick(ok, z * inv, 0.0);
+  w = pick(ok, w * inv, 1.0);
+}
+
+}  // namespace
+
+ROTCLEAN_VECTOR_KERNEL void local_angle_deg_lanes(const QuatLanes& a, const QuatLanes& b,
+                                                  double (&deg)[kLanes]) {
+  double num[kLanes], den[kLanes];
+  std::uint64_t small[kLanes];  // 64-bit, as the doubles beside it: one vector shape
+  for (std::size_t l = 0; l < kLanes; ++l) {
+    double ax = a.c[0][l], ay = a.c[1][l], az = a.c[2][l], aw = a.c[3][l];
+    double bx = b.c[0][l], by = b.c[1][l], bz = b.c[2][l], bw = b.c[3][l];
+    normalize_lane(ax, ay, az, aw);
+    normalize_lane(bx, by, bz, bw);
+    const bool flip = (aw * bw + ax * bx) + (ay * by + az * bz) < 0.0;  // b on a's side
+    bx = pick(flip, -bx, bx);
+    by = pick(flip, -by, by);
+    bz = pick(flip, -bz, bz);
+    bw = pick(flip, -bw, bw);
+    const double dx = ax - bx, dy = ay - by, dz = az - bz, dw = aw - bw;
+    const double sx = ax + bx, sy = ay + by, sz = az + bz, sw = aw + bw;
+    const double y = std::sqrt((dw * dw + dx * dx) + (dy * dy + dz * dz));
+    const double x = std::sqrt((sw * sw + sx * sx) + (sy * sy + sz * sz));
+    // reduce_detail::atan2_small's series where it applies; std::atan2 below otherwise.
+    small[l] = (x > 0.0) & (y >= 0.0) & (y <= 0.1 * x);
+    const double r = y / x, q = r * r;
+    double p = -1.0 / 15.0;
+    p = p * q + 1.0 / 13.0;
+    p = p * q - 1.0 / 11.0;
+    p = p * q + 1.0 / 9.0;
+    p = p * q - 1.0 / 7.0;
+    p = p * q + 1.0 / 5.0;
+    p = p * q - 1.0 / 3.0;
+    num[l] = y;
+    den[l] = x;
+    deg[l] = r + r * q * p;
+  }
+  for (std::size_t l = 0; l < kLanes; ++l) {
+    const double atan = small[l] != 0 ? deg[l] : std::atan2(num[l], den[l]);
+    deg[l] = 4.0 * atan * (180.0 / reduce_detail::kPi);
+  }
+}
+
 VertexAxes vertex_axes_reference(const glm::dmat4& a, double shell) {
   VertexAxes v{};
   for (int k = 0; k < 3; ++k) {
@@ -158,6 +219,11 @@ double vertex_error_mm_reference(const glm::dmat4& a, const glm::dmat4& b, const
     worst = std::max({worst, glm::dot(plus, plus), glm::dot(minus, minus)});
   }
   return 1000.0 * std::sqrt(worst);
+}
+
+double local_angle_deg_reference(const glm::dquat& a, const glm::dquat& b) {
+  return reduce_detail::angle_between(reduce_detail::normalized(a), reduce_detail::normalized(b)) *
+         (180.0 / reduce_detail::kPi);
 }
 
 }  // namespace rotclean::detail

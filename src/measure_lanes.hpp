@@ -41,6 +41,14 @@ void vertex_axes_lanes(const AffineLanes& a, double shell, AxesLanes& out);
 void vertex_error_mm_lanes(const AffineLanes& a, const AffineLanes& b, const AxesLanes& axes,
                            double (&mm)[kLanes]);
 
+// Per lane, the local rotation angle in degrees between rotations a and b (x, y, z, w by lane):
+// both normalized in double, the nearer of +-b, 4 atan2(|a - b|, |a + b|) (metric.cpp's
+// local_angle_deg_reference).
+struct QuatLanes {
+  double c[4][kLanes];
+};
+void local_angle_deg_lanes(const QuatLanes& a, const QuatLanes& b, double (&deg)[kLanes]);
+
 // The scalar references (metric.cpp's arithmetic before the lanes, kept for the tests): the
 // vertex axes of world matrix a, and the vertex error in mm between a and b given them.
 struct VertexAxes {
@@ -48,5 +56,6 @@ struct VertexAxes {
 };
 VertexAxes vertex_axes_reference(const glm::dmat4& a, double shell);
 double vertex_error_mm_reference(const glm::dmat4& a, const glm::dmat4& b, const VertexAxes& axes);
+double local_angle_deg_reference(const glm::dquat& a, const glm::dquat& b);
 
 }  // namespace rotclean::detail

@@ -51,13 +51,6 @@ bool plays_as_reference(const Animation& anim, std::span<const RotationTrack* co
   return plays_same_up_to_signs(c->values, r.values);
 }
 
-// The local rotation angle between the reference's and the candidate's node rotation, in
-// degrees: both normalized in double, the nearer of +-b, 4 atan2(|a - b|, |a + b|).
-double local_angle_deg(const glm::dquat& a, const glm::dquat& b) {
-  return reduce_detail::angle_between(reduce_detail::normalized(a), reduce_detail::normalized(b)) *
-         (180.0 / reduce_detail::kPi);
-}
-
 void normalize_all(std::vector<glm::dquat>& rotations) {
   for (glm::dquat& q : rotations) {
     const double len2 = glm::dot(q, q);
@@ -211,7 +204,8 @@ struct Measurer {
     std::vector<detail::AffineLanes> world_ref;
     std::vector<std::vector<detail::AffineLanes>> world_cand;  // per play
     std::vector<detail::AxesLanes> axes;
-    std::vector<double> mm;  // per play, node and lane
+    std::vector<double> mm;   // per play, node and lane
+    std::vector<double> deg;  // local angles (options.angles), the same way
   };
 
   Lanes lanes() const {
@@ -223,6 +217,7 @@ struct Measurer {
     s.world_cand.assign(plays.size(), std::vector<detail::AffineLanes>(n));
     s.axes.resize(n);
     s.mm.assign(plays.size() * n * detail::kLanes, 0.0);
+    s.deg.assign(s.mm.size(), 0.0);
     return s;
   }
 
@@ -256,8 +251,29 @@ struct Measurer {
           double mm[detail::kLanes];
           detail::vertex_error_mm_lanes(s.world_ref[j], s.world_cand[p][j], s.axes[j], mm);
           std::copy(mm, mm + detail::kLanes, &s.mm[(p * n + j) * detail::kLanes]);
+          if (options.angles && differs[j]) angles_lanes(s, p, j);
         }
     }
+  }
+
+  // Play p's local angles of node j, per lane.
+  void angles_lanes(Lanes& s, std::size_t p, std::size_t j) const {
+    detail::QuatLanes a, b;
+    for (std::size_t l = 0; l < detail::kLanes; ++l) {
+      const glm::dquat& r = s.ref[l].rotation[j];
+      const glm::dquat& c = s.cand[p][l].rotation[j];
+      a.c[0][l] = r.x;
+      a.c[1][l] = r.y;
+      a.c[2][l] = r.z;
+      a.c[3][l] = r.w;
+      b.c[0][l] = c.x;
+      b.c[1][l] = c.y;
+      b.c[2][l] = c.z;
+      b.c[3][l] = c.w;
+    }
+    double deg[detail::kLanes];
+    detail::local_angle_deg_lanes(a, b, deg);
+    std::copy(deg, deg + detail::kLanes, &s.deg[(p * skeleton.parent.size() + j) * detail::kLanes]);
   }
 
   // Folds the lanes into `out` time by time, play by play, node by node: the order a scalar
@@ -278,8 +294,7 @@ struct Measurer {
             e.worst_time = times[l];
           }
           if (options.angles && differs[j])
-            worst_deg[j] = std::max(
-                worst_deg[j], local_angle_deg(s.ref[l].rotation[j], s.cand[p][l].rotation[j]));
+            worst_deg[j] = std::max(worst_deg[j], s.deg[(p * n + j) * detail::kLanes + l]);
         }
       }
       if (!options.angles) continue;

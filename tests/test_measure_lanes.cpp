@@ -1,7 +1,8 @@
 // The metric's lane kernels (measure_lanes.hpp) against their scalar references, bit for bit:
 // world_lanes against world_matrices on a random hierarchy with matrix nodes, non-unit, zero and
 // huge rotations, negative, zero and non-uniform scales; the vertex axes and error against the
-// scalar arithmetic metric.cpp used before, with degenerate, infinite and NaN columns.
+// scalar arithmetic metric.cpp used before, with degenerate, infinite and NaN columns; the local
+// angles against local_angle_deg_reference.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -141,6 +142,37 @@ TEST(MeasureLanes, VertexAxesAndErrorAreTheScalarReferencesBitForBit) {
   }
   EXPECT_GT(degenerate, 100u);  // the degenerate cases were reached
   EXPECT_GT(positive, 3000u);
+}
+
+TEST(MeasureLanes, LocalAnglesAreTheScalarReferenceBitForBit) {
+  // Pairs from identical to opposite (the series and atan2's side of the kernel), with negated,
+  // non-unit and zero rotations among them.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::size_t series = 0, wide = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    QuatLanes a, b;
+    glm::dquat qa[kLanes], qb[kLanes];
+    for (std::size_t l = 0; l < kLanes; ++l) {
+      qa[l] = glm::dquat(u(rng), u(rng), u(rng), u(rng));
+      const double spread = std::pow(10.0, -8.0 * (0.5 + 0.5 * u(rng)));  // 1e-8 .. 1
+      qb[l] = qa[l] + glm::dquat(u(rng), u(rng), u(rng), u(rng)) * spread;
+      if (trial % 3 == 0) qb[l] = -qb[l] * 1.7;
+      if (trial % 97 == 0) qa[l] = glm::dquat(0.0, 0.0, 0.0, 0.0);
+      a.c[0][l] = qa[l].x, a.c[1][l] = qa[l].y, a.c[2][l] = qa[l].z, a.c[3][l] = qa[l].w;
+      b.c[0][l] = qb[l].x, b.c[1][l] = qb[l].y, b.c[2][l] = qb[l].z, b.c[3][l] = qb[l].w;
+    }
+    double deg[kLanes];
+    local_angle_deg_lanes(a, b, deg);
+    for (std::size_t l = 0; l < kLanes; ++l) {
+      const double ref = local_angle_deg_reference(qa[l], qb[l]);
+      ASSERT_TRUE(same_bits(deg[l], ref))
+          << "trial " << trial << " lane " << l << ": " << deg[l] << " vs " << ref;
+      (ref < 22.0 ? series : wide) += 1;  // the series covers up to 4 atan(0.1) = 22.8 degrees
+    }
+  }
+  EXPECT_GT(series, 1000u);  // both sides of the kernel were reached
+  EXPECT_GT(wide, 500u);
 }
 
 }  // namespace
