@@ -182,17 +182,9 @@ ROTCLEAN_VECTOR_KERNEL void local_angle_deg_lanes(const QuatLanes& a, const Quat
     const double x = std::sqrt((sw * sw + sx * sx) + (sy * sy + sz * sz));
     // reduce_detail::atan2_small's series where it applies; std::atan2 below otherwise.
     small[l] = (x > 0.0) & (y >= 0.0) & (y <= 0.1 * x);
-    const double r = y / x, q = r * r;
-    double p = -1.0 / 15.0;
-    p = p * q + 1.0 / 13.0;
-    p = p * q - 1.0 / 11.0;
-    p = p * q + 1.0 / 9.0;
-    p = p * q - 1.0 / 7.0;
-    p = p * q + 1.0 / 5.0;
-    p = p * q - 1.0 / 3.0;
     num[l] = y;
     den[l] = x;
-    deg[l] = r + r * q * p;
+    deg[l] = reduce_detail::atan_series(y / x);
   }
   for (std::size_t l = 0; l < kLanes; ++l) {
     const double atan = small[l] != 0 ? deg[l] : std::atan2(num[l], den[l]);

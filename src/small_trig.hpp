@@ -24,9 +24,9 @@ inline double sin_small(double x) {
 
 // atan2(y, x) for y >= 0, x > 0 with y <= x / 10: the alternating series of atan(r), r = y / x,
 // cut after r^15; the remainder r^17 / 17 is below 6e-19, under a tenth of an ulp of atan(r).
-inline double atan2_small(double y, double x) {
-  if (!(x > 0.0 && y >= 0.0 && y <= 0.1 * x)) return std::atan2(y, x);
-  const double r = y / x, z = r * r;
+// atan_series(r) is that series alone (0 <= r <= 0.1), for kernels that test the range apart.
+inline double atan_series(double r) {
+  const double z = r * r;
   double p = -1.0 / 15.0;
   p = p * z + 1.0 / 13.0;
   p = p * z - 1.0 / 11.0;
@@ -35,6 +35,11 @@ inline double atan2_small(double y, double x) {
   p = p * z + 1.0 / 5.0;
   p = p * z - 1.0 / 3.0;
   return r + r * z * p;
+}
+
+inline double atan2_small(double y, double x) {
+  if (!(x > 0.0 && y >= 0.0 && y <= 0.1 * x)) return std::atan2(y, x);
+  return atan_series(y / x);
 }
 
 }  // namespace rotclean::reduce_detail
