@@ -133,8 +133,8 @@ ROTCLEAN_VECTOR_KERNEL void vertex_error_mm_lanes(const AffineLanes& a, const Af
       // std::max({worst, plus, minus}) where the axis has a vertex.
       const bool vertex = f != 0.0;
       double w = worst[l];
-      w = vertex & (w < plus) ? plus : w;
-      w = vertex & (w < minus) ? minus : w;
+      w = (vertex & (w < plus)) ? plus : w;
+      w = (vertex & (w < minus)) ? minus : w;
       worst[l] = w;
     }
   for (std::size_t l = 0; l < kLanes; ++l) mm[l] = 1000.0 * std::sqrt(worst[l]);
