@@ -15,11 +15,14 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <map>
 #include <optional>
 #include <set>
 #include <span>
 #include <string>
+#include <string_view>
 #include <system_error>
 
 #include "clean_compress.hpp"
@@ -459,6 +462,16 @@ bool same_file(const fs::path& a, const fs::path& b) {
   return ca == cb;
 }
 
+// Whether a GLB's JSON lists EXT_meshopt_compression as used.
+bool glb_uses_meshopt(const std::vector<std::uint8_t>& glb) {
+  if (glb.size() < 20) return false;
+  std::uint32_t json_length = 0;
+  std::memcpy(&json_length, glb.data() + 12, 4);  // GLB: little-endian, as is every target
+  const std::size_t n = std::min<std::size_t>(json_length, glb.size() - 20);
+  const std::string_view json(reinterpret_cast<const char*>(glb.data() + 20), n);
+  return json.find("\"EXT_meshopt_compression\"") != std::string_view::npos;
+}
+
 // --meshopt where the extension does not pay: the file written without it, from the same keys
 // (a filtered track stored as the 16-bit keys a player decodes from it, so what was measured
 // is what is stored), is compared with the file written with it, and the smaller one kept. On
@@ -514,7 +527,7 @@ CleanReport clean_file(const fs::path& in, const fs::path& out, const CleanOptio
   Document doc = load(in, load_options);
   // --meshopt chooses keys for the filter; a plain clean may still store fewer bytes in all
   // (the extension's JSON and stream headers, keys chosen by their uncompressed size): both are
-  // made and the smaller file is written.
+  // made, the plain one written with and without the extension, and the smallest file written.
   std::optional<Document> plain_doc;
   if (options.write.meshopt) plain_doc = doc;
   CleanReport report = clean_document(doc, options);
@@ -526,13 +539,24 @@ CleanReport clean_file(const fs::path& in, const fs::path& out, const CleanOptio
     po.write.meshopt = false;
     CleanReport plain_report = clean_document(*plain_doc, po);
     const std::size_t plain = write_glb_to_memory(*plain_doc, po.write).size();
-    if (plain < chosen) {
+    // The plain clean's keys may still gain from the extension on the rest of the animation
+    // data (its streams without a filter are lossless): three files, the smallest written.
+    const std::vector<std::uint8_t> packed_glb = write_glb_to_memory(*plain_doc, options.write);
+    const std::size_t packed = packed_glb.size();
+    if (std::min(plain, packed) < chosen) {
+      const bool packed_wins = packed < plain;
       doc = std::move(*plain_doc);
       report = std::move(plain_report);
-      wo = po.write;
-      report.warnings.push_back("--meshopt: a clean without EXT_meshopt_compression stores less (" +
-                                std::to_string(plain) + " bytes against " + std::to_string(chosen) +
-                                "): written without it");
+      wo = packed_wins ? options.write : po.write;
+      // The writer drops the extension when no stream shrinks (the views stay laid out as for
+      // it, which can still save JSON).
+      const char* how = packed_wins && glb_uses_meshopt(packed_glb)
+                            ? "): its keys written with EXT_meshopt_compression, unfiltered"
+                            : "): written without EXT_meshopt_compression";
+      report.warnings.push_back(
+          std::string("--meshopt: a clean without the QUATERNION filter stores less (") +
+          std::to_string(std::min(plain, packed)) + " bytes against " + std::to_string(chosen) +
+          how);
     }
   }
   write(doc, out, wo);

@@ -663,8 +663,9 @@ TEST(MeshoptMalformedControl, UnmodifiedRepackLoads) {
 // `clean --meshopt` never writes a larger file than `clean` without it: on a small rig the
 // extension's JSON and stream headers outweigh what the streams save (written plain from the
 // same keys: what was measured is stored), and keys chosen for the filter can total more than a
-// plain clean's (RecursiveSkeletons); either way the smaller file is written, with a warning.
-// Where the extension pays (CesiumMan) it is kept. Judged by the file sizes and the validator.
+// plain clean's (RecursiveSkeletons), whose keys then go into the extension's unfiltered
+// streams where that is smaller still; either way the smallest file is written, with a warning.
+// Where the filter pays (CesiumMan) it is kept. Judged by the file sizes and the validator.
 TEST(MeshoptClean, NeverLargerThanAPlainClean) {
   TempDir tmp;
   for (const char* rig : {"SimpleSkin/SimpleSkin.gltf", "AnimatedMorphCube/AnimatedMorphCube.glb",
@@ -687,6 +688,12 @@ TEST(MeshoptClean, NeverLargerThanAPlainClean) {
     }
     if (std::string(rig) == "SimpleSkin/SimpleSkin.gltf") {
       EXPECT_FALSE(has_ext);
+    }
+    if (std::string(rig) == "RecursiveSkeletons/RecursiveSkeletons.glb") {
+      // The plain clean's keys, laid out as for the extension (fewer views): smaller than the
+      // plain clean's own file.
+      EXPECT_LT(fs::file_size(packed), fs::file_size(plain));
+      EXPECT_NE(r.err.find("without the QUATERNION filter"), std::string::npos) << r.err;
     }
     EXPECT_EQ(validate(packed).errors, 0) << rig;
   }
