@@ -16,7 +16,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <map>
 #include <optional>
 #include <set>
@@ -27,6 +26,7 @@
 
 #include "clean_compress.hpp"
 #include "content_set.hpp"
+#include "glb.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/gltf_io.hpp"
 #include "rotclean/meshopt_quat.hpp"
@@ -462,14 +462,10 @@ bool same_file(const fs::path& a, const fs::path& b) {
   return ca == cb;
 }
 
-// Whether a GLB's JSON lists EXT_meshopt_compression as used.
+// Whether the JSON of a GLB the writer made names EXT_meshopt_compression (it declares the
+// extension only where some stream shrank).
 bool glb_uses_meshopt(const std::vector<std::uint8_t>& glb) {
-  if (glb.size() < 20) return false;
-  std::uint32_t json_length = 0;
-  std::memcpy(&json_length, glb.data() + 12, 4);  // GLB: little-endian, as is every target
-  const std::size_t n = std::min<std::size_t>(json_length, glb.size() - 20);
-  const std::string_view json(reinterpret_cast<const char*>(glb.data() + 20), n);
-  return json.find("\"EXT_meshopt_compression\"") != std::string_view::npos;
+  return detail::parse_glb(glb).json.find("\"EXT_meshopt_compression\"") != std::string_view::npos;
 }
 
 // --meshopt where the extension does not pay: the file written without it, from the same keys
