@@ -204,8 +204,13 @@ struct Measurer {
     std::vector<detail::AffineLanes> world_ref;
     std::vector<std::vector<detail::AffineLanes>> world_cand;  // per play
     std::vector<detail::AxesLanes> axes;
+    std::size_t nodes = 0;
     std::vector<double> mm;   // per play, node and lane
     std::vector<double> deg;  // local angles (options.angles), the same way
+    // Where play p's lanes of node j start in mm and deg.
+    std::size_t slot(std::size_t p, std::size_t j) const {
+      return (p * nodes + j) * detail::kLanes;
+    }
   };
 
   Lanes lanes() const {
@@ -216,6 +221,7 @@ struct Measurer {
     s.world_ref.resize(n);
     s.world_cand.assign(plays.size(), std::vector<detail::AffineLanes>(n));
     s.axes.resize(n);
+    s.nodes = n;
     s.mm.assign(plays.size() * n * detail::kLanes, 0.0);
     s.deg.assign(s.mm.size(), 0.0);
     return s;
@@ -250,7 +256,7 @@ struct Measurer {
         if (measured(j)) {
           double mm[detail::kLanes];
           detail::vertex_error_mm_lanes(s.world_ref[j], s.world_cand[p][j], s.axes[j], mm);
-          std::copy(mm, mm + detail::kLanes, &s.mm[(p * n + j) * detail::kLanes]);
+          std::copy(mm, mm + detail::kLanes, &s.mm[s.slot(p, j)]);
           if (options.angles && differs[j]) angles_lanes(s, p, j);
         }
     }
@@ -273,7 +279,7 @@ struct Measurer {
     }
     double deg[detail::kLanes];
     detail::local_angle_deg_lanes(a, b, deg);
-    std::copy(deg, deg + detail::kLanes, &s.deg[(p * skeleton.parent.size() + j) * detail::kLanes]);
+    std::copy(deg, deg + detail::kLanes, &s.deg[s.slot(p, j)]);
   }
 
   // Folds the lanes into `out` time by time, play by play, node by node: the order a scalar
@@ -288,13 +294,13 @@ struct Measurer {
         for (std::size_t j = 0; j < n; ++j) {
           if (!measured(j)) continue;
           NodeError& e = out.errors[j];
-          const double mm = s.mm[(p * n + j) * detail::kLanes + l];
+          const double mm = s.mm[s.slot(p, j) + l];
           if (mm > e.max_object_mm) {
             e.max_object_mm = mm;
             e.worst_time = times[l];
           }
           if (options.angles && differs[j])
-            worst_deg[j] = std::max(worst_deg[j], s.deg[(p * n + j) * detail::kLanes + l]);
+            worst_deg[j] = std::max(worst_deg[j], s.deg[s.slot(p, j) + l]);
         }
       }
       if (!options.angles) continue;

@@ -1,7 +1,7 @@
 // normalize_keys and make_continuous, and the two in one pass (see quat.hpp), bit-identical to
 // the exact scalar routines in quat.cpp (detail::*_reference). On x86-64 CPUs with AVX2 and FMA,
 // kernels over blocks of 64 keys prove what the reference would do and skip it (on the 60 s
-// clip, bench_quat.cpp: about 0.4 of memcpy's bandwidth as two passes, 0.6 in one); keys or
+// clip, bench_quat.cpp: about 0.4 of memcpy's bandwidth as two passes, 0.5-0.9 in one); keys or
 // blocks they cannot prove, and other CPUs, take the exact path below, which is the reference's
 // arithmetic, vectorized.
 //
@@ -464,7 +464,7 @@ std::size_t continuity_fast(std::span<glm::quat> keys, std::size_t& flips, Compo
 // The fused pass (normalize_and_make_continuous): block by block, normalizing and then the
 // continuity step, which is exact whatever the blocks (each key is compared with the final key
 // before it). Normalizing a block reads the key before it as normalizing left it, so a key the
-// continuity step negated is negated back for that read (keys_before_unflipped).
+// continuity step negated is negated back for that read (with_previous_unflipped).
 struct Fused {
   std::span<glm::quat> keys;
   NormalizedContinuous out;
