@@ -231,6 +231,67 @@ std::vector<std::size_t> shortest_path(const Augmented& src, const std::vector<T
   return path;
 }
 
+// Whether q can be within the tolerance of segment a->b's playback at parameter u, for either
+// player: slerp's point lies within 0.017 w^3 (w the angle between a and b on the unit sphere,
+// below 1.5) of nlerp's, and w is below 1.6 times the chord |a - b|, so the test allows 0.03
+// chord^3 beyond the tolerance (plus rounding, ~1e-15). `chord_tol` is 2 sin(tolerance / 4),
+// the chord of half the tolerance, which the admissibility test's dot allows. A necessary
+// condition for the point to pass.
+bool near_played(const glm::dquat& a, glm::dquat b, double u, const glm::dquat& q,
+                 double chord_tol) {
+  if (glm::dot(a, b) < 0.0) b = -b;
+  const glm::dquat d = a - b;
+  const double chord = std::sqrt(glm::dot(d, d));
+  if (chord > 1.2) return true;  // too long for the bound: not tested
+  const glm::dquat x = a * (1.0 - u) + b * u;
+  const glm::dquat p = x * (1.0 / std::sqrt(glm::dot(x, x)));
+  const glm::dquat m = p - q, s = p + q;
+  const double near = std::sqrt(std::min(glm::dot(m, m), glm::dot(s, s)));
+  return near <= chord_tol + 0.03 * chord * chord * chord + 1e-12;
+}
+
+// A lower bound on the keys shortest_path() keeps for one track, without testing a segment:
+// the search tests no segment from key i beyond i's Feasibility reach (the first key fed that
+// closes it), and a short segment whose interior keys are not all near its great circle fails.
+// So every admissible segment from i ends at or before reach(i) below, and the fewest hops over
+// those intervals (a jump game, solved level by level) bound the path's length. Returns 0 once
+// the bound can no longer exceed `limit`: the caller then searches.
+std::size_t keys_lower_bound(const Augmented& src, const TrackSearch& track,
+                             const ReduceOptions& options, std::size_t limit) {
+  constexpr std::size_t kReachCap = 16;   // feeds per start key before "anywhere"
+  constexpr std::size_t kCircleSpan = 8;  // segments tested point by point up to this
+  const std::size_t n = src.times.size();
+  const Grid& grid = *track.grid;
+  const auto per = static_cast<std::size_t>(grid.per_key);
+  const std::span<const glm::dquat> keys = src.keys[0];
+  const Feasibility::Limits limits(track.tolerance, options.min_dot);
+  const double chord_tol = 2.0 * std::sin(0.25 * std::min(track.tolerance, kPi));
+  const std::size_t cap = options.max_segment_keys == 0 ? n : options.max_segment_keys;
+  auto reach = [&](std::size_t i) {
+    const std::size_t last = std::min(n - 1, i + cap);
+    Feasibility f(keys[i], src.times[i], limits, options.player != Player::Nlerp);
+    std::size_t j = i + 1;
+    while (j < last && f.feed(grid.t[j * per], grid.q[j * per]))
+      if (++j - i > kReachCap) return last;
+    if (j - i > kCircleSpan) return j;
+    for (std::size_t e = j; e > i + 1; --e) {
+      bool ok = std::abs(glm::dot(keys[i], keys[e])) >= options.min_dot;
+      const double t0 = src.times[i], dt = src.times[e] - src.times[i];
+      for (std::size_t m = i + 1; ok && m < e; ++m)
+        ok = near_played(keys[i], keys[e], (grid.t[m * per] - t0) / dt, grid.q[m * per], chord_tol);
+      if (ok) return e;
+    }
+    return i + 1;
+  };
+  // Level by level: keys [0, hi] are reachable within `levels` segments.
+  std::size_t levels = 0, hi = 0, far = 0;
+  for (std::size_t i = 0; hi < n - 1; ++levels, hi = far) {
+    if (levels + 1 + (n - 1 - hi) <= limit) return 0;  // one segment per key left: no proof
+    for (; i <= hi; ++i) far = std::max(far, reach(i));
+  }
+  return levels + 1;
+}
+
 // Makes every consecutive pair's dot non-negative: every kept pair is played short-arc, so
 // aligning signs changes nothing and makes the direction explicit.
 void make_signs_continuous(std::vector<glm::quat>& values) {
@@ -296,10 +357,15 @@ ReduceResult detail::reduce(const SourceCurve& curve, std::span<const float> tim
     emit(0, constant_value, n == 1 ? src.source_index[0] : ReduceResult::npos);
     if (options.keep_duration && n > 1) emit(n - 1, constant_value, ReduceResult::npos);
   } else {
+    // A search that must give up is skipped when a cheap bound already shows it would.
+    const std::size_t fewest =
+        options.max_keys > 0 ? keys_lower_bound(src, tracks[0], options, options.max_keys) : 0;
     const std::vector<std::size_t> path =
-        shortest_path(src, tracks, options, result.segments_tested);
+        fewest > options.max_keys ? std::vector<std::size_t>{}
+                                  : shortest_path(src, tracks, options, result.segments_tested);
     if (path.empty()) {
       result.gave_up = true;
+      result.fewest_keys = std::max(fewest, options.max_keys + 1);
       return result;
     }
     for (std::size_t k : path) emit(k, src.keys[0][k], src.source_index[k]);

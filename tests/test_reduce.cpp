@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "reduce_reference.hpp"
@@ -278,6 +279,50 @@ TEST(Reduce, PruningKeepsTestsNearLinearInKeyCount) {
     EXPECT_LT(per_key, 40.0);
   }
   EXPECT_LT(per_key_long, 1.5 * per_key_short);
+}
+
+// A key limit changes nothing but whether the search gives up: it gives up exactly when the
+// unlimited search keeps more keys than the limit (reduce skips searches a lower bound shows to
+// be hopeless; a bound that overshoots would give up on a track that fits). Tracks from smooth to
+// noise-dominated (capture-like: a key's noise well above the tolerance), both players.
+TEST(Reduce, KeyLimitGivesUpExactlyWhenTheFewestKeysExceedIt) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::size_t gave_up = 0, kept = 0;
+  for (unsigned seed = 1; seed <= 6; ++seed) {
+    for (double noise_deg : {0.0, 0.02, 0.1}) {
+      test::SmoothTrack track = test::smooth_track(seed, 2.0, 120.0, 30.0);
+      for (glm::quat& q : track.values) {
+        glm::dquat d = to_dq(q);
+        d.x += noise(rng) * noise_deg * kDeg * 0.5;
+        d.y += noise(rng) * noise_deg * kDeg * 0.5;
+        d.z += noise(rng) * noise_deg * kDeg * 0.5;
+        q = test::to_fq(glm::normalize(d));
+      }
+      for (double tol_deg : {0.01, 0.05, 0.2}) {
+        for (Player player : {Player::Slerp, Player::Nlerp}) {
+          ReduceOptions o;
+          o.tolerance_rad = tol_deg * kDeg;
+          o.player = player;
+          const ReduceResult free = reduce(track.times, track.values, o);
+          ASSERT_FALSE(free.gave_up);
+          const std::size_t k = free.times.size();
+          for (std::size_t limit : {k - 1, k, k + 1, k / 2, (3 * k) / 4}) {
+            if (limit == 0) continue;
+            o.max_keys = limit;
+            const ReduceResult r = reduce(track.times, track.values, o);
+            EXPECT_EQ(r.gave_up, k > limit) << seed << " " << noise_deg << " " << tol_deg;
+            (r.gave_up ? gave_up : kept) += 1;
+            if (!r.gave_up) {
+              EXPECT_EQ(r.times, free.times);
+            }
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(gave_up, 100u);
+  EXPECT_GT(kept, 100u);
 }
 
 TEST(ReduceShared, OneSetOfTimesHoldsEveryTrackOptimally) {

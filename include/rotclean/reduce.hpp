@@ -87,6 +87,7 @@ struct ReduceResult {
                                     // (0 unless ReduceOptions::measure)
   std::size_t segments_tested = 0;  // admissibility tests run (cost, for benchmarks)
   bool gave_up = false;  // more than ReduceOptions::max_keys keys needed; nothing else is set
+  std::size_t fewest_keys = 0;  // when gave_up: the keys needed are at least this (> max_keys)
 };
 
 ReduceResult reduce(std::span<const float> times, std::span<const glm::quat> values,
