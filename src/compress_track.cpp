@@ -57,6 +57,7 @@ ReduceResult reduced(const Track& t, double tol, bool measure, std::size_t max_k
   if (m && max_keys > 0 && m->keys_needed(tol) > max_keys) {
     ReduceResult r;
     r.gave_up = true;
+    r.fewest_keys = m->keys_needed(tol);
     return r;
   }
   if (m && tol <= m->every_key_tol) {
@@ -73,7 +74,7 @@ ReduceResult reduced(const Track& t, double tol, bool measure, std::size_t max_k
   ro.measure = measure;
   ro.max_keys = max_keys;
   ReduceResult r = detail::reduce(t.curve, t.times, t.values, ro);
-  if (m) m->needs.emplace_back(tol, r.gave_up ? max_keys + 1 : r.times.size());
+  if (m) m->needs.emplace_back(tol, r.gave_up ? r.fewest_keys : r.times.size());
   if (r.gave_up) return r;
   const std::size_t n = std::min(t.times.size(), t.values.size());
   kept_all = !r.constant && r.times.size() == n + r.inserted;
@@ -181,9 +182,11 @@ bool quantize_memoized(const Track& t, const ReduceResult& r, Encoding enc, doub
 // reduced again leaving room for the distortion it showed, and then every key is tried: each is
 // a valid candidate (accepted by the same test), and a track that fits in integers at every key
 // no longer falls to Float.
-// On success r holds the key set that was quantized.
+// On success r holds the key set that was quantized. On a failure that `max_keys` caused,
+// `limited` is the fewest keys a result without it could hold (else 0).
 bool quantize_within(const Track& t, Encoding enc, double budget, std::size_t max_keys,
-                     bool kept_all, ReduceResult& r, CompressedTrack& c) {
+                     bool kept_all, ReduceResult& r, CompressedTrack& c, std::size_t& limited) {
+  limited = 0;
   auto once = [&](double& distortion) {
     distortion = -1.0;  // unknown: the search itself failed
     return t.memo && (kept_all || !t.options.reduce_keys)
@@ -196,14 +199,21 @@ bool quantize_within(const Track& t, Encoding enc, double budget, std::size_t ma
   const double room = budget - quantization_error_bound(enc) - distortion;
   if (distortion > 0.0 && room > 0.0) {
     r = reduced(t, room, false, max_keys, kept_all);
-    if (r.gave_up) return false;
+    if (r.gave_up) {
+      limited = std::min(r.fewest_keys, std::min(t.times.size(), t.values.size()));
+      return false;
+    }
     if (once(distortion)) return true;
     if (kept_all) return false;
   }
   // The every-key set is keep_every_key()'s unless reduction inserts half-turn midpoints (the
   // same number at every tolerance).
   const std::size_t n = std::min(t.times.size(), t.values.size());
-  if (r.inserted > 0 || (max_keys > 0 && n > max_keys)) return false;
+  if (r.inserted > 0) return false;
+  if (max_keys > 0 && n > max_keys) {
+    limited = n;
+    return false;
+  }
   r = keep_every_key(t.times, t.values);
   kept_all = true;
   return once(distortion);
@@ -234,47 +244,166 @@ const detail::SourceCurve& source_curve(std::span<const float> times,
   return *scratch;
 }
 
+// One encoding's candidate: optimal reduction within what the encoding's worst case leaves of
+// the budget (a budget below it still lets the encoding try every key unreduced: the code
+// search often does better than its bound), then the code search. nullopt when there is none,
+// or when it needs more than `max_keys` keys (0: any): then `floor`, if set, is a lower bound
+// on its bytes.
+std::optional<CompressedTrack> encode(const Track& t, Encoding enc, std::size_t max_keys,
+                                      std::size_t& floor) {
+  const CompressOptions& options = t.options;
+  const double budget = options.reduce.tolerance_rad;
+  // Only Float reports reduction's own measurement; the others measure their decoded keys.
+  const bool is_float = enc == Encoding::Float;
+  bool kept_all = false;
+  ReduceResult r = options.reduce_keys
+                       ? reduced(t, std::max(0.0, budget - quantization_error_bound(enc)), is_float,
+                                 max_keys, kept_all)
+                       : every_key(t);
+  if (r.gave_up) {
+    floor = encoded_bytes(r.fewest_keys, enc);
+    return std::nullopt;
+  }
+  CompressedTrack c;
+  std::size_t limited = 0;
+  if (is_float) {
+    c.values = r.values;
+    // reduce measured exactly this (same grid, same keys); kept-every-key tracks were not.
+    c.max_angle_rad = options.reduce_keys ? r.max_angle_rad : plain_float_error(t, r);
+  } else if (!quantize_within(t, enc, budget, max_keys, kept_all, r, c, limited)) {
+    if (limited > 0) floor = encoded_bytes(limited, enc);
+    return std::nullopt;
+  }
+  c.constant = r.constant;
+  c.inserted = r.inserted;
+  c.encoding = enc;
+  c.times = r.times;
+  c.bytes = encoded_bytes(c.times.size(), enc);
+  return c;
+}
+
+// Whether every key in integer encoding `e` is accepted within the budget (the memo's
+// every-key search, the test the candidate's last resort passes): then e's candidate, which
+// tries that set when no smaller one fits, stores at most every key's bytes.
+bool every_key_fits(const Track& t, Encoding e) {
+  if (!t.memo || !t.options.reduce_keys || e == Encoding::Float || t.curve.keys.inserted > 0)
+    return false;
+  const ReduceResult every = keep_every_key(t.times, t.values);
+  CompressedTrack c;
+  return quantize_memoized(t, every, e, t.options.reduce.tolerance_rad, c);
+}
+
+// With byte limits (CompressOptions::max_bytes): per encoding, whether its candidate was
+// computed or only bounded (`floor`: a lower bound on its bytes, 0 when computed or none), and
+// for one over its limit, an upper bound on its bytes where known (`upper`, 0: none).
+struct Limits {
+  std::array<std::size_t, 3> max_bytes{};
+  std::array<std::size_t, 3> floor{};
+  std::array<std::size_t, 3> upper{};
+  bool over = false;  // some candidate over its limit is known to be the unlimited result
+  static std::size_t at(Encoding e) { return static_cast<std::size_t>(e); }
+  bool active() const { return max_bytes != std::array<std::size_t, 3>{}; }
+
+  // max_keys for `enc` (from the best so far) narrowed to what fits its limit, and to what
+  // beats an earlier encoding over its limit (a tie goes to that one); false when not even one
+  // key does.
+  bool narrow(Encoding enc, std::size_t per_key, std::size_t& max_keys) {
+    std::size_t most = std::numeric_limits<std::size_t>::max();
+    const std::size_t limit = max_bytes[at(enc)];
+    if (limit > 0) most = limit / per_key;
+    for (std::size_t u : upper)
+      if (u > 0) most = std::min(most, (u - 1) / per_key);
+    if (most == 0) {
+      floor[at(enc)] = per_key;
+      return false;
+    }
+    if (most != std::numeric_limits<std::size_t>::max())
+      max_keys = max_keys > 0 ? std::min(max_keys, most) : most;
+    return true;
+  }
+  bool over_limit(const CompressedTrack& c) const {
+    const std::size_t limit = max_bytes[at(c.encoding)];
+    return limit > 0 && c.bytes > limit;
+  }
+
+  // The best candidate within its limit is the unlimited result only if every encoding only
+  // bounded stores more (on a tie, the earlier encoding wins). Where a bound does not show it,
+  // that encoding is searched again, limited to what would beat the best; what it finds is
+  // over its own limit (the bound was), so then the unlimited result is.
+  void settle(const Track& t, std::span<const Encoding> order, const CompressedTrack& best) {
+    bool before = true;
+    for (Encoding e : order) {  // one over its limit stores less than the best: it wins
+      if (e == best.encoding) before = false;
+      const std::size_t u = upper[at(e)];
+      if (u > 0 && (u < best.bytes || (before && u == best.bytes))) {
+        over = true;
+        return;
+      }
+    }
+    before = true;
+    for (Encoding e : order) {
+      if (e == best.encoding) {
+        before = false;
+        continue;
+      }
+      std::size_t& f = floor[at(e)];
+      if (f == 0 || f > best.bytes || (!before && f == best.bytes)) continue;
+      const std::size_t per_key = encoded_bytes(1, e);
+      const std::size_t max_keys = (before ? best.bytes : best.bytes - 1) / per_key;
+      if (max_keys == 0) continue;
+      f = 0;
+      std::optional<CompressedTrack> c = encode(t, e, max_keys, f);
+      if (!c) continue;
+      f = c->bytes;
+      if (c->bytes < best.bytes || (before && c->bytes == best.bytes)) over = true;
+    }
+  }
+};
+
 }  // namespace
 
 CompressedTrack compress_track(std::span<const float> times, std::span<const glm::quat> values,
                                const CompressOptions& options) {
-  const double budget = options.reduce.tolerance_rad;
   CompressMemo* memo = options.reduce.check ? nullptr : options.memo;
   std::optional<detail::SourceCurve> scratch;
   const Track t{times, values, options, memo, source_curve(times, values, options, scratch)};
+  const std::vector<Encoding> order = encodings_to_try(options.mode);
+  Limits limits;
+  if (options.mode == QuantizeMode::Auto) limits.max_bytes = options.max_bytes;
   std::optional<CompressedTrack> best;
-  for (Encoding enc : encodings_to_try(options.mode)) {
+  for (Encoding enc : order) {
     // A forced mode stops at the first encoding that fits; Auto compares them all.
     if (best && options.mode != QuantizeMode::Auto) break;
-    // Reduction leaves room for the encoding's worst case; a budget below it still lets the
-    // encoding try every key unreduced (the code search often does better than its bound).
-    // Only Float reports reduction's own measurement; the others measure their decoded keys.
-    const bool is_float = enc == Encoding::Float;
     // Only fewer keys than fit in the best output's bytes could make this encoding win.
     const std::size_t per_key = encoded_bytes(1, enc);
-    const std::size_t max_keys = best ? std::max<std::size_t>(1, (best->bytes - 1) / per_key) : 0;
-    bool kept_all = false;
-    ReduceResult r = options.reduce_keys
-                         ? reduced(t, std::max(0.0, budget - quantization_error_bound(enc)),
-                                   is_float, max_keys, kept_all)
-                         : every_key(t);
-    if (r.gave_up) continue;
-    CompressedTrack c;
-    if (is_float) {
-      c.values = r.values;
-      // reduce measured exactly this (same grid, same keys); kept-every-key tracks were not.
-      c.max_angle_rad = options.reduce_keys ? r.max_angle_rad : plain_float_error(t, r);
-    } else if (!quantize_within(t, enc, budget, max_keys, kept_all, r, c)) {
+    std::size_t max_keys = best ? std::max<std::size_t>(1, (best->bytes - 1) / per_key) : 0;
+    if (!limits.narrow(enc, per_key, max_keys)) continue;
+    std::size_t& floor = limits.floor[Limits::at(enc)];
+    std::optional<CompressedTrack> c = encode(t, enc, max_keys, floor);
+    if (c && limits.over_limit(*c)) {
+      floor = c->bytes;  // every key (the memo's): over its limit, by exactly this
+      c.reset();
+    }
+    if (!c) {
+      if (limits.active() && floor > 0 && every_key_fits(t, enc))
+        limits.upper[Limits::at(enc)] = encoded_bytes(std::min(times.size(), values.size()), enc);
       continue;
     }
-    c.constant = r.constant;
-    c.inserted = r.inserted;
-    c.encoding = enc;
-    c.times = r.times;
-    c.bytes = encoded_bytes(c.times.size(), enc);
-    if (!best || c.bytes < best->bytes) best = std::move(c);
+    if (!best || c->bytes < best->bytes) best = std::move(c);
   }
-  return std::move(*best);  // Float always yields a candidate
+  if (best) limits.settle(t, order, *best);
+  if (!best || limits.over) {
+    // No candidate within its limit, or one over its limit stores less: the unlimited result
+    // is over its limit.
+    CompressedTrack c;
+    c.limit = LimitOutcome::Over;
+    c.bytes = std::numeric_limits<std::size_t>::max();
+    for (std::size_t f : limits.floor)
+      if (f > 0) c.bytes = std::min(c.bytes, f);
+    if (best) c.bytes = std::min(c.bytes, best->bytes);
+    return c;
+  }
+  return std::move(*best);  // Float always yields a candidate without limits
 }
 
 }  // namespace rotclean

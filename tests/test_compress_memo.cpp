@@ -4,6 +4,7 @@
 // with and without reduction. And it must actually skip work, or it is dead weight.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -121,6 +122,59 @@ TEST(CompressMemo, FineSweepAcrossWhereBytesStartToFit) {
       EXPECT_GT(bytes, 0);
       EXPECT_LT(bytes, static_cast<int>(budgets.size()));
     }
+}
+
+// Byte limits (CompressOptions::max_bytes) change nothing but whether the result is reported:
+// Within exactly when the unlimited result is within its encoding's limit, and then that very
+// result; Over otherwise, with a lower bound on its bytes. Limits the pipeline sets (share's
+// per encoding, promote's and donor's uniform ones) and ones at the result's own size, across
+// the refinement's tolerances, with and without a memo.
+TEST(CompressLimits, WithinIsTheUnlimitedResultAndOverIsOver) {
+  const test::SmoothTrack tracks[] = {test::smooth_track(3, 2.0, 30.0),
+                                      noisy_track(5, 0.002),
+                                      noisy_track(6, 0.0005),
+                                      noisy_track(7, 0.002),
+                                      root_like_track(3),
+                                      noisy_track(8, 0.01),
+                                      root_like_track(4)};
+  const double bases[] = {0.05 * kPi / 180, 2e-5, 2e-4, 2e-3, 0.007 * kPi / 180, 0.01, 0.02};
+  int within = 0, over = 0;
+  for (std::size_t c = 0; c < std::size(tracks); ++c) {
+    const test::SmoothTrack& t = tracks[c];
+    const std::size_t n = t.times.size();
+    CompressMemo memo;
+    for (double s : kScales) {
+      CompressOptions co;
+      co.reduce.tolerance_rad = s * bases[c];
+      const CompressedTrack free = compress_track(t.times, t.values, co);
+      std::vector<std::array<std::size_t, 3>> limits;
+      for (std::size_t b : {free.bytes - 1, free.bytes, free.bytes + 1, free.bytes / 2, 8 * n})
+        limits.push_back({b, b, b});
+      for (std::size_t v : {4 * n, 8 * n, 16 * n})  // share_source_times': every key's values
+        limits.push_back({std::max(16 * n, v), std::max(8 * n, v), std::max(4 * n, v)});
+      for (const auto& limit : limits) {
+        co.max_bytes = limit;
+        for (CompressMemo* m : {static_cast<CompressMemo*>(nullptr), &memo}) {
+          co.memo = m;
+          const CompressedTrack r = compress_track(t.times, t.values, co);
+          const std::string what = "track " + std::to_string(c) + " scale " + std::to_string(s) +
+                                   " limit " + std::to_string(limit[1]);
+          const bool fits = free.bytes <= limit[static_cast<std::size_t>(free.encoding)];
+          ASSERT_EQ(r.limit == LimitOutcome::Within, fits) << what;
+          if (fits) {
+            expect_same(free, r, what);
+            ++within;
+          } else {
+            EXPECT_LE(r.bytes, free.bytes) << what;
+            EXPECT_GT(r.bytes, 0u) << what;
+            ++over;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(within, 200);
+  EXPECT_GT(over, 200);
 }
 
 TEST(CompressMemo, NoisyCaptureReusesTheEveryKeyReductionAndSearch) {

@@ -20,6 +20,7 @@
 // decode(c) * s rounds back to c exactly, so a writer that stores round(v * s) of the decoded
 // values reproduces the chosen codes.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -97,6 +98,17 @@ struct CompressOptions {
   // Optional: what earlier calls on the same track learnt (compress_memo.hpp); the result is
   // the same with or without it. Used only when reduce.check is empty.
   CompressMemo* memo = nullptr;
+  // Optional, QuantizeMode::Auto only: per encoding (indexed by Encoding), the most bytes
+  // (values + times) a result in it may store to be of use to the caller; 0: no limit. See
+  // CompressedTrack::limit. Reductions whose key count alone puts them over are not searched.
+  std::array<std::size_t, 3> max_bytes{};
+};
+
+// What a call with CompressOptions::max_bytes returns.
+enum class LimitOutcome {
+  Within,  // the unlimited call's result, which is within its encoding's limit
+  Over,    // the unlimited call's result is over its encoding's limit; `bytes` is a lower bound
+           // on what it stores, and nothing else is set
 };
 
 struct CompressedTrack {
@@ -108,6 +120,7 @@ struct CompressedTrack {
   std::size_t inserted = 0;    // half-turn midpoints (see reduce)
   double max_angle_rad = 0.0;  // measured: written keys against the source, dense grid
   std::size_t bytes = 0;       // output values + times
+  LimitOutcome limit = LimitOutcome::Within;  // with CompressOptions::max_bytes
 };
 
 std::size_t encoded_bytes(std::size_t keys, Encoding encoding);  // keys * (4 + value size)
