@@ -190,8 +190,11 @@ std::vector<double> donor_weights(const Compressor& comp, const Pass& pass, std:
     const int node = comp.anim.rotations[i].node;
     if (c.tolerance_rad <= 0.0 || c.dropped || node < 0 || static_cast<std::size_t>(node) >= n)
       return;
-    const Candidate tight = comp.compress_one(i, 0.25 * c.tolerance_rad);
-    donor[i] = candidate_bytes(tight) <= candidate_bytes(c);
+    // Only whether it stores no more is asked.
+    std::size_t at_least = 0;
+    const std::optional<Candidate> tight =
+        comp.compress_within(i, 0.25 * c.tolerance_rad, candidate_bytes(c), at_least);
+    donor[i] = tight && candidate_bytes(*tight) <= candidate_bytes(c);
   });
   std::vector<double> w(n, 1.0);
   std::size_t donors = 0, takers = 0;
@@ -236,7 +239,14 @@ int promote(const Compressor& comp, const std::vector<double>& bound, Pass& pass
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
     if (c.tolerance_rad <= 0.0 || c.dropped) return;
-    looser[i] = comp.compress_one(i, 2.0 * c.tolerance_rad);
+    // Only a candidate that saves enough to be tried is asked for.
+    const std::size_t need = std::max<std::size_t>(1, (total + 49) / 50);
+    if (candidate_bytes(c) <= need) return;
+    std::size_t at_least = 0;
+    std::optional<Candidate> l =
+        comp.compress_within(i, 2.0 * c.tolerance_rad, candidate_bytes(c) - need, at_least);
+    if (!l) return;
+    looser[i] = std::move(*l);
     if (candidate_bytes(looser[i]) < candidate_bytes(c))
       saving[i] = candidate_bytes(c) - candidate_bytes(looser[i]);
     if (saving[i] == 0 || 50 * saving[i] < total) looser[i] = Candidate{};  // not tried: free it

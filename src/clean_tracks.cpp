@@ -124,25 +124,6 @@ void prefer_meshopt(Candidate& c, const RotationTrack& src, double tol, const Cl
   set_keys(c, src.interpolation, std::move(times), std::move(values), std::move(m->second));
 }
 
-Candidate compress_linear(const RotationTrack& src, double tol, bool keep_duration,
-                          const CleanOptions& o, CompressMemo* memo) {
-  CompressOptions co;
-  co.reduce.tolerance_rad = tol;
-  co.reduce.player = o.player;
-  co.reduce.subdivisions = std::max(4, o.measure_subdivisions);
-  co.reduce.keep_duration = keep_duration;
-  co.mode = o.quantize;
-  co.reduce_keys = o.reduce;
-  co.memo = memo;
-  CompressedTrack ct = compress_track(src.times, src.values, co);
-  Candidate c;
-  c.encoding = ct.encoding;
-  c.constant = ct.constant;
-  set_keys(c, Interpolation::Linear, ct.times, ct.values);
-  if (meshopt_allowed(o)) prefer_meshopt(c, src, tol, o, co.reduce);
-  return c;
-}
-
 Candidate compress_step(const RotationTrack& src, double tol, const CleanOptions& o) {
   const std::vector<Encoding> order = encodings_to_try(o.quantize);
   std::optional<Candidate> best;
@@ -215,6 +196,31 @@ void keep_duration_and_channels(const Animation& anim, std::vector<Candidate>& c
 }
 
 }  // namespace
+
+Candidate compress_linear(const RotationTrack& src, double tol, bool keep_duration,
+                          const CleanOptions& o, CompressMemo* memo, LinearLimits* limits) {
+  CompressOptions co;
+  co.reduce.tolerance_rad = tol;
+  co.reduce.player = o.player;
+  co.reduce.subdivisions = std::max(4, o.measure_subdivisions);
+  co.reduce.keep_duration = keep_duration;
+  co.mode = o.quantize;
+  co.reduce_keys = o.reduce;
+  co.memo = memo;
+  if (limits) co.max_bytes = limits->max_bytes;
+  CompressedTrack ct = compress_track(src.times, src.values, co);
+  Candidate c;
+  if (limits) {
+    limits->outcome = ct.limit;
+    limits->at_least = ct.limit == LimitOutcome::Over ? ct.bytes : 0;
+    if (ct.limit != LimitOutcome::Within) return c;
+  }
+  c.encoding = ct.encoding;
+  c.constant = ct.constant;
+  set_keys(c, Interpolation::Linear, ct.times, ct.values);
+  if (meshopt_allowed(o)) prefer_meshopt(c, src, tol, o, co.reduce);
+  return c;
+}
 
 double angle_rad(const glm::quat& a, const glm::quat& b) {
   return angle_deg(a, b) * (std::acos(-1.0) / 180.0);
@@ -301,21 +307,25 @@ std::vector<Candidate> Compressor::run(std::span<const NodeTolerance> tols) cons
     }
   }
   // Tracks are independent: each job takes the next, writing only that track's entry.
+  Shared prepared;
+  prepared.every_key.resize(cleaned.size());
+  prepared.over.assign(cleaned.size(), 0);
   detail::parallel_items(own.size(), options.jobs, [&](std::size_t k) {
     const std::size_t i = own[k];
-    out[i] = compress_one(i, tols[static_cast<std::size_t>(anim.rotations[i].node)].angle_rad);
+    const double tol = tols[static_cast<std::size_t>(anim.rotations[i].node)].angle_rad;
+    if (!compress_sharing(i, tol, prepared, out[i])) out[i] = compress_one(i, tol);
   });
   if (!shared.empty()) {
     run_shared(shared, tols, out);
     finish(out, false);
   } else {
-    finish(out, true);
+    finish(out, true, &prepared);
   }
   return out;
 }
 
-void Compressor::finish(std::vector<Candidate>& out, bool share) const {
-  if (share && options.reduce) share_source_times(out);
+void Compressor::finish(std::vector<Candidate>& out, bool share, const Shared* prepared) const {
+  if (share && options.reduce) share_source_times(out, prepared);
   one_key_constants(out);
   if (options.drop_rest) keep_duration_and_channels(anim, out, cleaned);
 }
@@ -356,46 +366,6 @@ void Compressor::one_key_constants(std::vector<Candidate>& out) const {
         t->times.resize(1);
         t->values.resize(1);
       }
-  }
-}
-
-// Reduced keys carry their own time input (4 bytes a key), while tracks that keep their
-// source keys share one input (the writer stores identical inputs once). Per group of tracks
-// with the same source times, keep a track's every key (quantized the same way) where that
-// is smaller, counting the group's shared input once.
-void Compressor::share_source_times(std::vector<Candidate>& out) const {
-  std::map<std::vector<float>, std::vector<std::size_t>> groups;
-  for (std::size_t i = 0; i < cleaned.size(); ++i)
-    if (out[i].tolerance_rad > 0.0 && !out[i].dropped &&
-        cleaned[i].interpolation == Interpolation::Linear && cleaned[i].times.size() > 2)
-      groups[cleaned[i].times].push_back(i);
-  CleanOptions every_key = options;
-  every_key.reduce = false;
-  for (const auto& [times, members] : groups) {
-    const std::size_t n = times.size();
-    const std::size_t shared_input = 4 * n;
-    bool paid = false;
-    std::size_t gain = 0;
-    std::vector<std::pair<std::size_t, Candidate>> switches;
-    for (std::size_t i : members) {
-      const std::size_t k = out[i].write.times.size();
-      if (k == n) {
-        paid = true;
-        continue;
-      }
-      const std::size_t reduced = encoded_bytes(k, out[i].encoding);  // values + own times
-      if (reduced <= encoded_bytes(n, out[i].encoding) - shared_input) continue;
-      Candidate full = compress_linear(cleaned[i], out[i].tolerance_rad, false, every_key,
-                                       i < memos.size() ? &memos[i] : nullptr);
-      full.tolerance_rad = out[i].tolerance_rad;
-      prefer_stored(i, full);
-      const std::size_t values = encoded_bytes(n, full.encoding) - shared_input;
-      if (full.write.times.size() != n || values >= reduced) continue;
-      gain += reduced - values;
-      switches.emplace_back(i, std::move(full));
-    }
-    if (!paid && gain <= shared_input) continue;
-    for (auto& [i, c] : switches) out[i] = std::move(c);
   }
 }
 

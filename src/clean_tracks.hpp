@@ -3,6 +3,7 @@
 // filter, the source's own storage, --drop-rest), and a Compressor that does it for every track
 // of an animation (in parallel) and measures the full pose of the result.
 #pragma once
+#include <array>
 #include <optional>
 #include <span>
 #include <vector>
@@ -43,6 +44,18 @@ std::size_t candidate_bytes(const Candidate& c);
 // is.
 Candidate compress_cubic(const RotationTrack& src, double tol, const CleanOptions& o);
 
+// A LINEAR track through compress_track within `tol` (meshopt's filter where allowed). With
+// `limits`, compress_track's byte limits (CompressOptions::max_bytes) and what came of them: a
+// candidate only when the outcome is Within (else an empty one, and `at_least`).
+struct LinearLimits {
+  std::array<std::size_t, 3> max_bytes{};
+  LimitOutcome outcome = LimitOutcome::Within;
+  std::size_t at_least = 0;  // Over: the unlimited candidate stores at least this many bytes
+};
+Candidate compress_linear(const RotationTrack& src, double tol, bool keep_duration,
+                          const CleanOptions& o, CompressMemo* memo,
+                          LinearLimits* limits = nullptr);
+
 struct Compressor {
   const Skeleton& skeleton;
   const Animation& anim;
@@ -68,6 +81,26 @@ struct Compressor {
   // One track compressed within `tol` (its node's tolerance), as the pipeline stores it.
   Candidate compress_one(std::size_t i, double tol) const;
 
+  // Byte limits (clean_share.cpp). They apply to a LINEAR track of a reducing Auto clean with
+  // no stored keys to prefer, no meshopt filter and no --drop-rest: there compress_one is
+  // compress_linear and nothing else changes its bytes. compress_within is compress_one
+  // wanted only if it stores at most max_bytes (the same for every encoding): nullopt when it
+  // is over (`at_least`: a lower bound on its bytes), else compress_one's result.
+  bool limits_apply(std::size_t i) const;
+  std::optional<Candidate> compress_within(std::size_t i, double tol, std::size_t max_bytes,
+                                           std::size_t& at_least) const;
+
+  // What run() prepares for share_source_times: for a track of a group with one source time
+  // input, its every-key candidate (its `full`), and where its own candidate is known to lose
+  // to that one (so it was not computed), a lower bound on that candidate's bytes (else 0).
+  struct Shared {
+    std::vector<std::optional<Candidate>> every_key;
+    std::vector<std::size_t> over;
+  };
+  // Compresses track i into `out` against its group's input (false: limits do not apply, the
+  // caller compresses it as usual).
+  bool compress_sharing(std::size_t i, double tol, Shared& prepared, Candidate& out) const;
+
   // LINEAR track i with every key in 16-bit codes whatever its tolerance (the memo's every-key
   // search), and the angle those codes err by as a player plays them (length error included);
   // nullopt where no code fits some key. Only the full pose can say whether it may be written.
@@ -80,13 +113,13 @@ struct Compressor {
   // share the source's time input where that is smaller (`share`: not after run_shared, whose
   // tracks share one input already), constant tracks keep one key, --drop-rest keeps the
   // duration and a channel.
-  void finish(std::vector<Candidate>& out, bool share) const;
+  void finish(std::vector<Candidate>& out, bool share, const Shared* prepared = nullptr) const;
 
   // Reduced keys carry their own time input (4 bytes a key), while tracks that keep their
   // source keys share one input (the writer stores identical inputs once). Per group of tracks
   // with the same source times, keep a track's every key (quantized the same way) where that
-  // is smaller, counting the group's shared input once.
-  void share_source_times(std::vector<Candidate>& out) const;
+  // is smaller, counting the group's shared input once. `prepared`: run()'s work for it.
+  void share_source_times(std::vector<Candidate>& out, const Shared* prepared = nullptr) const;
 
   // A constant track's second key, where another channel keeps the animation's duration.
   void one_key_constants(std::vector<Candidate>& out) const;
