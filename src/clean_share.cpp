@@ -79,11 +79,11 @@ bool Compressor::compress_sharing(std::size_t i, double tol, Shared& prepared,
                       options, i < memos.size() ? &memos[i] : nullptr, &limits);
   if (limits.outcome == LimitOutcome::Over) {
     prepared.over[i] = limits.at_least;
-    c = full;  // a stand-in until share_source_times decides
+    out = std::move(full);  // stands in until share_source_times decides
+    return true;
   }
   c.tolerance_rad = tol;
   out = std::move(c);
-  prepared.every_key[i] = std::move(full);
   return true;
 }
 
@@ -102,7 +102,6 @@ struct Group {
   std::optional<Candidate> computed = std::nullopt;
 
   const Candidate& full_of(std::size_t i) {
-    if (prepared && prepared->every_key[i]) return *prepared->every_key[i];
     CleanOptions every_key = comp.options;
     every_key.reduce = false;
     computed = compress_linear(comp.cleaned[i], out[i].tolerance_rad, false, every_key,
@@ -162,12 +161,12 @@ void Compressor::share_source_times(std::vector<Candidate>& out, const Shared* p
         continue;
       }
       unknown.push_back(i);
-      over_gain += prepared->over[i] - values_bytes(g.n, prepared->every_key[i]->encoding);
+      over_gain += prepared->over[i] - values_bytes(g.n, out[i].encoding);
     }
     const std::size_t shared_input = 4 * g.n;
     if (!unknown.empty() && (g.paid || g.gain + over_gain > shared_input)) {
-      // The group switches whatever those candidates are (see above).
-      for (std::size_t i : unknown) g.switches.emplace_back(i, *prepared->every_key[i]);
+      // The group switches whatever those candidates are (see above): they stay the every-key
+      // candidates that stand in for them.
     } else {
       for (std::size_t i : unknown) {
         out[i] = compress_one(i, out[i].tolerance_rad);

@@ -308,7 +308,6 @@ std::vector<Candidate> Compressor::run(std::span<const NodeTolerance> tols) cons
   }
   // Tracks are independent: each job takes the next, writing only that track's entry.
   Shared prepared;
-  prepared.every_key.resize(cleaned.size());
   prepared.over.assign(cleaned.size(), 0);
   detail::parallel_items(own.size(), options.jobs, [&](std::size_t k) {
     const std::size_t i = own[k];

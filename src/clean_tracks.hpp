@@ -91,10 +91,9 @@ struct Compressor {
                                            std::size_t& at_least) const;
 
   // What run() prepares for share_source_times: for a track of a group with one source time
-  // input, its every-key candidate (its `full`), and where its own candidate is known to lose
-  // to that one (so it was not computed), a lower bound on that candidate's bytes (else 0).
+  // input whose own candidate is known to lose to its every-key candidate (so it was not
+  // computed, and the every-key one stands in for it), a lower bound on its bytes (else 0).
   struct Shared {
-    std::vector<std::optional<Candidate>> every_key;
     std::vector<std::size_t> over;
   };
   // Compresses track i into `out` against its group's input (false: limits do not apply, the

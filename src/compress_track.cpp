@@ -15,17 +15,31 @@
 namespace rotclean {
 namespace {
 
+const detail::SourceCurve& source_curve(std::span<const float> times,
+                                        std::span<const glm::quat> values,
+                                        const CompressOptions& options,
+                                        std::optional<detail::SourceCurve>& scratch);
+
 struct Track {
   std::span<const float> times;
   std::span<const glm::quat> values;
   const CompressOptions& options;
   CompressMemo* memo;  // null: no memo
-  const detail::SourceCurve& curve;
+
+  // The source curve, built on first use: a call the memo answers whole (every key, searched
+  // before) needs none, and on a long clip the memo does not keep it.
+  const detail::SourceCurve& curve() const {
+    if (!built) built = &source_curve(times, values, options, scratch);
+    return *built;
+  }
 
   // What `times`, `values` played as the player measure against the source.
   double played_error(std::span<const float> t, std::span<const glm::quat> v) const {
-    return detail::max_angle_error(curve, times, values, t, v, options.reduce.player);
+    return detail::max_angle_error(curve(), times, values, t, v, options.reduce.player);
   }
+
+  mutable std::optional<detail::SourceCurve> scratch = std::nullopt;
+  mutable const detail::SourceCurve* built = nullptr;
 };
 
 // Every key, sign-continuous (--no-reduce).
@@ -73,7 +87,7 @@ ReduceResult reduced(const Track& t, double tol, bool measure, std::size_t max_k
   ro.tolerance_rad = tol;
   ro.measure = measure;
   ro.max_keys = max_keys;
-  ReduceResult r = detail::reduce(t.curve, t.times, t.values, ro);
+  ReduceResult r = detail::reduce(t.curve(), t.times, t.values, ro);
   if (m) m->needs.emplace_back(tol, r.gave_up ? r.fewest_keys : r.times.size());
   if (r.gave_up) return r;
   const std::size_t n = std::min(t.times.size(), t.values.size());
@@ -286,7 +300,7 @@ std::optional<CompressedTrack> encode(const Track& t, Encoding enc, std::size_t 
 // every-key search, the test the candidate's last resort passes): then e's candidate, which
 // tries that set when no smaller one fits, stores at most every key's bytes.
 bool every_key_fits(const Track& t, Encoding e) {
-  if (!t.memo || !t.options.reduce_keys || e == Encoding::Float || t.curve.keys.inserted > 0)
+  if (!t.memo || !t.options.reduce_keys || e == Encoding::Float || t.curve().keys.inserted > 0)
     return false;
   const ReduceResult every = keep_every_key(t.times, t.values);
   CompressedTrack c;
@@ -365,8 +379,7 @@ struct Limits {
 CompressedTrack compress_track(std::span<const float> times, std::span<const glm::quat> values,
                                const CompressOptions& options) {
   CompressMemo* memo = options.reduce.check ? nullptr : options.memo;
-  std::optional<detail::SourceCurve> scratch;
-  const Track t{times, values, options, memo, source_curve(times, values, options, scratch)};
+  const Track t{times, values, options, memo};
   const std::vector<Encoding> order = encodings_to_try(options.mode);
   Limits limits;
   if (options.mode == QuantizeMode::Auto) limits.max_bytes = options.max_bytes;
