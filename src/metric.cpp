@@ -144,10 +144,13 @@ struct Measurer {
   struct Cursors {
     std::vector<detail::TrackCursor> ref;
     std::vector<std::vector<std::optional<detail::TrackCursor>>> cand;
+    std::vector<std::size_t> translation, scale;  // sample()'s hints per channel
   };
 
   Cursors cursors() const {
     Cursors c;
+    c.translation.assign(anim.translations.size(), 0);
+    c.scale.assign(anim.scales.size(), 0);
     const std::size_t tracks = anim.rotations.size();
     for (std::size_t i = 0; i < tracks; ++i)
       c.ref.emplace_back(reference_track(anim, reference, i), options.reference_blend,
@@ -164,20 +167,24 @@ struct Measurer {
     return c;
   }
 
-  void pose_reference(float t, std::vector<detail::TrackCursor>& cur, Pose& ref) const {
+  void pose_reference(float t, Cursors& cur, Pose& ref) const {
     const std::size_t n = skeleton.parent.size();
     ref.rotation = skeleton.rest_rotation;  // assignment reuses the storage
     ref.translation = skeleton.rest_translation;
     ref.scale = skeleton.rest_scale;
-    for (const Vec3Channel& ch : anim.translations)
+    for (std::size_t c = 0; c < anim.translations.size(); ++c) {
+      const Vec3Channel& ch = anim.translations[c];
       if (ch.node >= 0 && std::size_t(ch.node) < n)
-        ref.translation[ch.node] = glm::dvec3(sample(ch.track, t));
-    for (const Vec3Channel& ch : anim.scales)
+        ref.translation[ch.node] = glm::dvec3(sample(ch.track, t, cur.translation[c]));
+    }
+    for (std::size_t c = 0; c < anim.scales.size(); ++c) {
+      const Vec3Channel& ch = anim.scales[c];
       if (ch.node >= 0 && std::size_t(ch.node) < n)
-        ref.scale[ch.node] = glm::dvec3(sample(ch.track, t));
+        ref.scale[ch.node] = glm::dvec3(sample(ch.track, t, cur.scale[c]));
+    }
     for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
       const int node = anim.rotations[i].node;
-      if (node >= 0 && std::size_t(node) < n && posed(node)) ref.rotation[node] = cur[i].at(t);
+      if (node >= 0 && std::size_t(node) < n && posed(node)) ref.rotation[node] = cur.ref[i].at(t);
     }
     // The source as the spec means it: unit rotations, rest rotations included.
     if (!options.reference_as_decoded) normalize_all(ref.rotation);
@@ -234,7 +241,7 @@ struct Measurer {
     const double shell = options.shell_mm / 1000.0;  // scene units are metres
     std::array<const Pose*, detail::kLanes> pose{};
     for (std::size_t l = 0; l < detail::kLanes; ++l) {
-      if (l < count) pose_reference(times[l], cur.ref, s.ref[l]);
+      if (l < count) pose_reference(times[l], cur, s.ref[l]);
       pose[l] = &s.ref[std::min(l, count - 1)];
     }
     detail::world_lanes(skeleton, pose, active, s.world_ref);

@@ -26,7 +26,16 @@ struct Segment {
   double dt = 0.0;
 };
 
+// locate() from a guess of the segment: a few steps forward from `hint` when that key is at or
+// before t, else the binary search; the segment found is the same.
+Segment locate(const std::vector<float>& times, float t, std::size_t& hint);
+
 Segment locate(const std::vector<float>& times, float t) {
+  std::size_t hint = 0;
+  return locate(times, t, hint);
+}
+
+Segment locate(const std::vector<float>& times, float t, std::size_t& hint) {
   Segment seg;
   const std::size_t n = times.size();
   if (!(t > times.front())) {  // also catches NaN
@@ -38,7 +47,14 @@ Segment locate(const std::vector<float>& times, float t) {
     seg.k = n - 1;
     return seg;
   }
-  seg.k = std::size_t(std::upper_bound(times.begin(), times.end(), t) - times.begin()) - 1;
+  // times[0] < t < times[n - 1]: the segment is the last key at or before t.
+  std::size_t k = hint < n - 1 && times[hint] <= t ? hint : 0;
+  for (int step = 0; step < 4 && !(t < times[k + 1]); ++step) ++k;  // k + 1 < n - 1 here
+  if (!(t < times[k + 1]))
+    k = std::size_t(std::upper_bound(times.begin() + std::ptrdiff_t(k), times.end(), t) -
+                    times.begin()) -
+        1;
+  seg.k = hint = k;
   const double t0 = times[seg.k], t1 = times[seg.k + 1];
   seg.dt = t1 - t0;
   seg.s = (double(t) - t0) / seg.dt;
@@ -91,8 +107,13 @@ glm::quat sample(const RotationTrack& track, float t, Blend blend) {
 }
 
 glm::vec3 sample(const Vec3Track& track, float t) {
+  std::size_t hint = 0;
+  return sample(track, t, hint);
+}
+
+glm::vec3 sample(const Vec3Track& track, float t, std::size_t& hint) {
   if (track.values.empty() || track.times.empty()) return glm::vec3(0.0f);
-  const Segment seg = locate(track.times, t);
+  const Segment seg = locate(track.times, t, hint);
   const std::size_t k = seg.k;
   if (seg.clamped || track.interpolation == Interpolation::Step) return track.values[k];
   const glm::dvec3 v0(track.values[k]), v1(track.values[k + 1]);

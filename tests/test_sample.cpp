@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "rotclean/error.hpp"
@@ -181,6 +182,38 @@ TEST(SampleResample, ReturnsContinuousLinearTracksWithTheSourceMotion) {
   EXPECT_LT(
       angle_deg(resample(lin, quarter, Blend::Nlerp).values[0], nlerp(kId, about_z(90), 0.25f)),
       1e-6);
+}
+
+// The hinted sample() walks from a guess: whatever the guess and the order of times (forward
+// as the metric asks, backward, random, at keys, outside the track, duplicate key times), it
+// returns exactly what the binary search does.
+TEST(SampleVec3, HintedSampleIsTheBinarySearchWhateverTheHint) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> uni(-1.0f, 6.0f);
+  for (Interpolation interp :
+       {Interpolation::Linear, Interpolation::Step, Interpolation::CubicSpline}) {
+    Vec3Track tr;
+    tr.interpolation = interp;
+    float t = 0.0f;
+    for (int k = 0; k < 40; ++k) {
+      tr.times.push_back(t);
+      t += k == 7 ? 0.0f : 0.05f + 0.2f * float(k % 3);  // one duplicate time
+      tr.values.emplace_back(uni(rng), uni(rng), uni(rng));
+      tr.in_tangents.emplace_back(uni(rng), uni(rng), uni(rng));
+      tr.out_tangents.emplace_back(uni(rng), uni(rng), uni(rng));
+    }
+    std::vector<float> times;
+    for (float s = -0.5f; s < 7.0f; s += 0.01f) times.push_back(s);  // forward
+    for (float s : tr.times) times.push_back(s);                     // keys, forward again
+    for (int k = 0; k < 500; ++k) times.push_back(uni(rng));         // random
+    for (std::size_t hint : {std::size_t{0}, std::size_t{5}, std::size_t{39}, std::size_t{1000}}) {
+      std::size_t h = hint;
+      for (float s : times) {
+        const glm::vec3 a = sample(tr, s), b = sample(tr, s, h);
+        EXPECT_TRUE(a == b) << s;
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -12,6 +12,9 @@ namespace rotclean {
 
 glm::quat sample(const RotationTrack& track, float t, Blend blend = Blend::Slerp);
 glm::vec3 sample(const Vec3Track& track, float t);
+// The same, for times that mostly increase: the segment is looked for from `hint` (the key
+// index a previous call left there; 0 to start) forward before a binary search.
+glm::vec3 sample(const Vec3Track& track, float t, std::size_t& hint);
 
 // A uniform grid from `start` to `end` at `rate_hz`; the last point is exactly `end` (no
 // duration drift), and points are strictly increasing floats. rate_hz must be > 0.
