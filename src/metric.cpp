@@ -84,8 +84,8 @@ std::vector<float> dense_grid(const Animation& anim,
     add_track(reference_track(anim, reference, i).times);
     if (const RotationTrack* c = candidate_track(candidate, i)) add_track(c->times);
   }
-  for (const Vec3Channel& ch : anim.translations) add_times(ch.track.times, lo, hi, keys);
-  for (const Vec3Channel& ch : anim.scales) add_times(ch.track.times, lo, hi, keys);
+  for (const Vec3Channel& ch : anim.translations) add_track(ch.track.times);
+  for (const Vec3Channel& ch : anim.scales) add_track(ch.track.times);
   std::sort(keys.begin(), keys.end());
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
 
@@ -101,11 +101,14 @@ std::vector<float> dense_grid(const Animation& anim,
       if (t > keys[i] && t < keys[i + 1]) grid.push_back(t);
     }
   }
+  // Both parts are sorted already (keys and the points between them; the uniform grid):
+  // merged, not sorted again.
   if (options.grid_hz > 0) {
     const std::vector<float> uniform = uniform_grid(lo, hi, options.grid_hz);
+    const auto middle = static_cast<std::ptrdiff_t>(grid.size());
     grid.insert(grid.end(), uniform.begin(), uniform.end());
+    std::inplace_merge(grid.begin(), grid.begin() + middle, grid.end());
   }
-  std::sort(grid.begin(), grid.end());
   grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
   return grid;
 }
