@@ -35,9 +35,8 @@ std::optional<Candidate> Compressor::compress_within(std::size_t i, double tol,
   const RotationTrack& src = cleaned[i];
   LinearLimits limits;
   limits.max_bytes.fill(max_bytes);
-  Candidate c =
-      compress_linear(src, tol, src.times.front() <= anim.start || src.times.back() >= anim.end,
-                      options, i < memos.size() ? &memos[i] : nullptr, &limits);
+  Candidate c = compress_linear(src, tol, keeps_duration(i), options,
+                                i < memos.size() ? &memos[i] : nullptr, &limits);
   if (limits.outcome == LimitOutcome::Over) {
     at_least = limits.at_least;
     return std::nullopt;
@@ -74,9 +73,8 @@ bool Compressor::compress_sharing(std::size_t i, double tol, Shared& prepared,
     limits.max_bytes[static_cast<std::size_t>(e)] =
         std::max(values_bytes(n, e), values_bytes(n, full.encoding));
   const RotationTrack& src = cleaned[i];
-  Candidate c =
-      compress_linear(src, tol, src.times.front() <= anim.start || src.times.back() >= anim.end,
-                      options, i < memos.size() ? &memos[i] : nullptr, &limits);
+  Candidate c = compress_linear(src, tol, keeps_duration(i), options,
+                                i < memos.size() ? &memos[i] : nullptr, &limits);
   if (limits.outcome == LimitOutcome::Over) {
     prepared.over[i] = limits.at_least;
     out = std::move(full);  // stands in until share_source_times decides

@@ -266,6 +266,11 @@ void Compressor::prefer_stored(std::size_t i, Candidate& c) const {
   c.tolerance_rad = tol;
 }
 
+bool Compressor::keeps_duration(std::size_t i) const {
+  const RotationTrack& src = cleaned[i];
+  return !src.times.empty() && (src.times.front() <= anim.start || src.times.back() >= anim.end);
+}
+
 // One track compressed within `tol` (its node's tolerance), as the pipeline stores it.
 Candidate Compressor::compress_one(std::size_t i, double tol) const {
   const RotationTrack& src = cleaned[i];
@@ -273,9 +278,8 @@ Candidate Compressor::compress_one(std::size_t i, double tol) const {
   Candidate c = src.interpolation == Interpolation::CubicSpline ? compress_cubic(src, tol, options)
                 : src.interpolation == Interpolation::Step
                     ? compress_step(src, tol, options)
-                    : compress_linear(
-                          src, tol, src.times.front() <= anim.start || src.times.back() >= anim.end,
-                          options, i < memos.size() ? &memos[i] : nullptr);
+                    : compress_linear(src, tol, keeps_duration(i), options,
+                                      i < memos.size() ? &memos[i] : nullptr);
   c.tolerance_rad = tol;
   prefer_stored(i, c);
   if (options.drop_rest && c.constant && at_rest(src, skeleton.rest_rotation[node], tol)) {

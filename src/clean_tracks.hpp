@@ -80,6 +80,9 @@ struct Compressor {
 
   // One track compressed within `tol` (its node's tolerance), as the pipeline stores it.
   Candidate compress_one(std::size_t i, double tol) const;
+  // Whether LINEAR track i, collapsed to a constant, keeps a last key: it starts or ends the
+  // clip, whose duration a player takes from its inputs.
+  bool keeps_duration(std::size_t i) const;
 
   // Byte limits (clean_share.cpp). They apply to a LINEAR track of a reducing Auto clean with
   // no stored keys to prefer, no meshopt filter and no --drop-rest: there compress_one is
