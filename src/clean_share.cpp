@@ -159,7 +159,8 @@ void Compressor::share_source_times(std::vector<Candidate>& out, const Shared* p
         continue;
       }
       unknown.push_back(i);
-      over_gain += prepared->over[i] - values_bytes(g.n, out[i].encoding);
+      const std::size_t values = values_bytes(g.n, out[i].encoding);  // its stand-in's
+      over_gain += prepared->over[i] > values ? prepared->over[i] - values : 0;
     }
     const std::size_t shared_input = 4 * g.n;
     if (!unknown.empty() && (g.paid || g.gain + over_gain > shared_input)) {

@@ -408,12 +408,18 @@ CompressedTrack compress_track(std::span<const float> times, std::span<const glm
   if (!best || limits.over) {
     // No candidate within its limit, or one over its limit stores less: the unlimited result
     // is over its limit.
+    // Its bytes: at least the least of the bounds of the encodings it may be in, and more than
+    // the smallest limit (it is over its own).
     CompressedTrack c;
     c.limit = LimitOutcome::Over;
-    c.bytes = std::numeric_limits<std::size_t>::max();
-    for (std::size_t f : limits.floor)
-      if (f > 0) c.bytes = std::min(c.bytes, f);
-    if (best) c.bytes = std::min(c.bytes, best->bytes);
+    std::size_t floor = std::numeric_limits<std::size_t>::max();
+    std::size_t limit = std::numeric_limits<std::size_t>::max();
+    for (std::size_t e = 0; e < limits.floor.size(); ++e) {
+      if (limits.floor[e] > 0) floor = std::min(floor, limits.floor[e]);
+      if (limits.max_bytes[e] > 0) limit = std::min(limit, limits.max_bytes[e]);
+    }
+    c.bytes = std::max(floor == std::numeric_limits<std::size_t>::max() ? 0 : floor,
+                       limit == std::numeric_limits<std::size_t>::max() ? 0 : limit + 1);
     return c;
   }
   return std::move(*best);  // Float always yields a candidate without limits
