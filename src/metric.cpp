@@ -51,7 +51,7 @@ bool plays_as_reference(const Animation& anim, std::span<const RotationTrack* co
   return plays_same_up_to_signs(c->values, r.values);
 }
 
-void normalize_all(std::vector<glm::dquat>& rotations) {
+void normalize_all(std::span<glm::dquat> rotations) {
   for (glm::dquat& q : rotations) {
     const double len2 = glm::dot(q, q);
     if (len2 > 0.0 && len2 != 1.0) q = q * (1.0 / std::sqrt(len2));
@@ -170,11 +170,10 @@ struct Measurer {
     return c;
   }
 
+  // `ref` holds the rest pose (lanes()) wherever no channel animates it: only the animated
+  // entries are written.
   void pose_reference(float t, Cursors& cur, Pose& ref) const {
     const std::size_t n = skeleton.parent.size();
-    ref.rotation = skeleton.rest_rotation;  // assignment reuses the storage
-    ref.translation = skeleton.rest_translation;
-    ref.scale = skeleton.rest_scale;
     for (std::size_t c = 0; c < anim.translations.size(); ++c) {
       const Vec3Channel& ch = anim.translations[c];
       if (ch.node >= 0 && std::size_t(ch.node) < n)
@@ -187,17 +186,27 @@ struct Measurer {
     }
     for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
       const int node = anim.rotations[i].node;
-      if (node >= 0 && std::size_t(node) < n && posed(node)) ref.rotation[node] = cur.ref[i].at(t);
+      if (node < 0 || std::size_t(node) >= n || !posed(node)) continue;
+      glm::dquat& q = ref.rotation[static_cast<std::size_t>(node)];
+      q = cur.ref[i].at(t);
+      // The source as the spec means it: unit rotations (the rest ones were made so once).
+      if (!options.reference_as_decoded) normalize_all(std::span<glm::dquat>(&q, 1));
     }
-    // The source as the spec means it: unit rotations, rest rotations included.
-    if (!options.reference_as_decoded) normalize_all(ref.rotation);
   }
 
+  // `cand` equals `ref` wherever no channel animates (lanes()): the animated entries are
+  // copied from `ref`, then the play's own tracks overwrite theirs.
   void pose_candidate(float t, const CandidatePlay& play,
                       std::vector<std::optional<detail::TrackCursor>>& cur, const Pose& ref,
                       Pose& cand) const {
     const std::size_t n = skeleton.parent.size();
-    cand.rotation = ref.rotation;  // same sizes: copies without allocating
+    for (const Vec3Channel& ch : anim.translations)
+      if (ch.node >= 0 && std::size_t(ch.node) < n)
+        cand.translation[ch.node] = ref.translation[ch.node];
+    for (const Vec3Channel& ch : anim.scales)
+      if (ch.node >= 0 && std::size_t(ch.node) < n) cand.scale[ch.node] = ref.scale[ch.node];
+    for (const RotationChannel& ch : anim.rotations)
+      if (ch.node >= 0 && std::size_t(ch.node) < n) cand.rotation[ch.node] = ref.rotation[ch.node];
     for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
       const int node = anim.rotations[i].node;
       if (node < 0 || std::size_t(node) >= n || !cur[i] || !posed(node)) continue;
@@ -226,7 +235,11 @@ struct Measurer {
   Lanes lanes() const {
     const std::size_t n = skeleton.parent.size();
     Lanes s;
-    s.ref.fill(rest_pose(skeleton));
+    // The rest pose, rotations unit unless played as decoded: what posing leaves wherever no
+    // channel animates.
+    Pose rest = rest_pose(skeleton);
+    if (!options.reference_as_decoded) normalize_all(rest.rotation);
+    s.ref.fill(rest);
     s.cand.assign(plays.size(), s.ref);
     s.world_ref.resize(n);
     s.world_cand.assign(plays.size(), std::vector<detail::AffineLanes>(n));
@@ -254,11 +267,7 @@ struct Measurer {
       if (!play_differs[p]) continue;
       for (std::size_t l = 0; l < detail::kLanes; ++l) {
         Pose& cand = s.cand[p][l];
-        if (l < count) {
-          cand.translation = s.ref[l].translation;
-          cand.scale = s.ref[l].scale;
-          pose_candidate(times[l], plays[p], cur.cand[p], s.ref[l], cand);
-        }
+        if (l < count) pose_candidate(times[l], plays[p], cur.cand[p], s.ref[l], cand);
         pose[l] = &s.cand[p][std::min(l, count - 1)];
       }
       detail::world_lanes(skeleton, pose, active, s.world_cand[p]);
