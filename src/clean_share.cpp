@@ -31,18 +31,25 @@ std::optional<Candidate> Compressor::compress_within(std::size_t i, double tol,
                                                      std::size_t max_bytes,
                                                      std::size_t& at_least) const {
   at_least = 0;
-  if (!limits_apply(i) || max_bytes == 0) return compress_one(i, tol);
-  const RotationTrack& src = cleaned[i];
+  if (max_bytes == 0) return compress_one(i, tol);
   LinearLimits limits;
   limits.max_bytes.fill(max_bytes);
-  Candidate c = compress_linear(src, tol, keeps_duration(i), options,
-                                i < memos.size() ? &memos[i] : nullptr, &limits);
+  Candidate c = compress_one(i, tol, &limits);
   if (limits.outcome == LimitOutcome::Over) {
     at_least = limits.at_least;
     return std::nullopt;
   }
-  c.tolerance_rad = tol;  // what compress_one adds where limits apply
   return c;
+}
+
+Candidate Compressor::every_key_candidate(std::size_t i, double tol) const {
+  CleanOptions every_key = options;
+  every_key.reduce = false;
+  Candidate full =
+      compress_linear(cleaned[i], tol, false, every_key, i < memos.size() ? &memos[i] : nullptr);
+  full.tolerance_rad = tol;
+  prefer_stored(i, full);
+  return full;
 }
 
 namespace {
@@ -59,12 +66,7 @@ bool Compressor::compress_sharing(std::size_t i, double tol, Shared& prepared,
                                   Candidate& out) const {
   const std::size_t n = cleaned[i].times.size();
   if (!limits_apply(i) || !(tol > 0.0) || n <= 2) return false;
-  CleanOptions every_key = options;
-  every_key.reduce = false;
-  Candidate full =
-      compress_linear(cleaned[i], tol, false, every_key, i < memos.size() ? &memos[i] : nullptr);
-  full.tolerance_rad = tol;
-  prefer_stored(i, full);
+  Candidate full = every_key_candidate(i, tol);
   if (full.write.times.size() != n) return false;
   // share_source_times keeps a reduced candidate in encoding e when it stores no more than the
   // larger of every key's values in e and the full candidate's values: limits per encoding.
@@ -72,15 +74,12 @@ bool Compressor::compress_sharing(std::size_t i, double tol, Shared& prepared,
   for (Encoding e : {Encoding::Float, Encoding::Int16, Encoding::Int8})
     limits.max_bytes[static_cast<std::size_t>(e)] =
         std::max(values_bytes(n, e), values_bytes(n, full.encoding));
-  const RotationTrack& src = cleaned[i];
-  Candidate c = compress_linear(src, tol, keeps_duration(i), options,
-                                i < memos.size() ? &memos[i] : nullptr, &limits);
+  Candidate c = compress_one(i, tol, &limits);
   if (limits.outcome == LimitOutcome::Over) {
     prepared.over[i] = limits.at_least;
     out = std::move(full);  // stands in until share_source_times decides
     return true;
   }
-  c.tolerance_rad = tol;
   out = std::move(c);
   return true;
 }
@@ -91,7 +90,6 @@ namespace {
 // them gains, counting the group's input once.
 struct Group {
   const Compressor& comp;
-  const Compressor::Shared* prepared;
   std::vector<Candidate>& out;
   std::size_t n = 0;  // source keys, the shared input's times
   bool paid = false;  // some member keeps every key: the input is stored anyway
@@ -100,12 +98,7 @@ struct Group {
   std::optional<Candidate> computed = std::nullopt;
 
   const Candidate& full_of(std::size_t i) {
-    CleanOptions every_key = comp.options;
-    every_key.reduce = false;
-    computed = compress_linear(comp.cleaned[i], out[i].tolerance_rad, false, every_key,
-                               i < comp.memos.size() ? &comp.memos[i] : nullptr);
-    computed->tolerance_rad = out[i].tolerance_rad;
-    comp.prefer_stored(i, *computed);
+    computed = comp.every_key_candidate(i, out[i].tolerance_rad);
     return *computed;
   }
 
@@ -150,7 +143,7 @@ void Compressor::share_source_times(std::vector<Candidate>& out, const Shared* p
   for (std::size_t i = 0; i < cleaned.size(); ++i)
     if (in_group(out[i], cleaned[i])) groups[cleaned[i].times].push_back(i);
   for (const auto& [times, members] : groups) {
-    Group g{.comp = *this, .prepared = prepared, .out = out, .n = times.size()};
+    Group g{.comp = *this, .out = out, .n = times.size()};
     std::vector<std::size_t> unknown;
     std::size_t over_gain = 0;
     for (std::size_t i : members) {
@@ -163,10 +156,10 @@ void Compressor::share_source_times(std::vector<Candidate>& out, const Shared* p
       over_gain += prepared->over[i] > values ? prepared->over[i] - values : 0;
     }
     const std::size_t shared_input = 4 * g.n;
-    if (!unknown.empty() && (g.paid || g.gain + over_gain > shared_input)) {
-      // The group switches whatever those candidates are (see above): they stay the every-key
-      // candidates that stand in for them.
-    } else {
+    // Where the group switches whatever those candidates are (see above), they stay the
+    // every-key candidates that stand in for them.
+    const bool settled = !unknown.empty() && (g.paid || g.gain + over_gain > shared_input);
+    if (!settled) {
       for (std::size_t i : unknown) {
         out[i] = compress_one(i, out[i].tolerance_rad);
         g.consider(i);

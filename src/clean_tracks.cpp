@@ -272,15 +272,17 @@ bool Compressor::keeps_duration(std::size_t i) const {
 }
 
 // One track compressed within `tol` (its node's tolerance), as the pipeline stores it.
-Candidate Compressor::compress_one(std::size_t i, double tol) const {
+Candidate Compressor::compress_one(std::size_t i, double tol, LinearLimits* limits) const {
   const RotationTrack& src = cleaned[i];
   const auto node = static_cast<std::size_t>(anim.rotations[i].node);
+  if (limits && !limits_apply(i)) limits = nullptr;
   Candidate c = src.interpolation == Interpolation::CubicSpline ? compress_cubic(src, tol, options)
                 : src.interpolation == Interpolation::Step
                     ? compress_step(src, tol, options)
                     : compress_linear(src, tol, keeps_duration(i), options,
-                                      i < memos.size() ? &memos[i] : nullptr);
+                                      i < memos.size() ? &memos[i] : nullptr, limits);
   c.tolerance_rad = tol;
+  if (limits && limits->outcome != LimitOutcome::Within) return c;
   prefer_stored(i, c);
   if (options.drop_rest && c.constant && at_rest(src, skeleton.rest_rotation[node], tol)) {
     c.dropped = true;

@@ -78,8 +78,12 @@ struct Compressor {
   // The source's own storage, when it is no larger than `c` (ties keep the source).
   void prefer_stored(std::size_t i, Candidate& c) const;
 
-  // One track compressed within `tol` (its node's tolerance), as the pipeline stores it.
-  Candidate compress_one(std::size_t i, double tol) const;
+  // One track compressed within `tol` (its node's tolerance), as the pipeline stores it. With
+  // `limits`, where they apply (limits_apply), compress_linear's: the candidate is of use only
+  // when `limits->outcome` is Within.
+  Candidate compress_one(std::size_t i, double tol, LinearLimits* limits = nullptr) const;
+  // Track i with every key (LINEAR, quantized within `tol`), as share_source_times compares it.
+  Candidate every_key_candidate(std::size_t i, double tol) const;
   // Whether LINEAR track i, collapsed to a constant, keeps a last key: it starts or ends the
   // clip, whose duration a player takes from its inputs.
   bool keeps_duration(std::size_t i) const;

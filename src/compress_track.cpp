@@ -335,6 +335,18 @@ struct Limits {
       max_keys = max_keys > 0 ? std::min(max_keys, most) : most;
     return true;
   }
+  // When the unlimited result is over its limit, a lower bound on its bytes: the least of the
+  // bounds of the encodings it may be in, and more than the smallest limit (it is over its own).
+  std::size_t at_least() const {
+    std::size_t least = std::numeric_limits<std::size_t>::max();
+    std::size_t limit = least;
+    for (std::size_t e = 0; e < floor.size(); ++e) {
+      if (floor[e] > 0) least = std::min(least, floor[e]);
+      if (max_bytes[e] > 0) limit = std::min(limit, max_bytes[e]);
+    }
+    if (least == std::numeric_limits<std::size_t>::max()) least = 0;
+    return limit == std::numeric_limits<std::size_t>::max() ? least : std::max(least, limit + 1);
+  }
   bool over_limit(const CompressedTrack& c) const {
     const std::size_t limit = max_bytes[at(c.encoding)];
     return limit > 0 && c.bytes > limit;
@@ -408,18 +420,9 @@ CompressedTrack compress_track(std::span<const float> times, std::span<const glm
   if (!best || limits.over) {
     // No candidate within its limit, or one over its limit stores less: the unlimited result
     // is over its limit.
-    // Its bytes: at least the least of the bounds of the encodings it may be in, and more than
-    // the smallest limit (it is over its own).
     CompressedTrack c;
     c.limit = LimitOutcome::Over;
-    std::size_t floor = std::numeric_limits<std::size_t>::max();
-    std::size_t limit = std::numeric_limits<std::size_t>::max();
-    for (std::size_t e = 0; e < limits.floor.size(); ++e) {
-      if (limits.floor[e] > 0) floor = std::min(floor, limits.floor[e]);
-      if (limits.max_bytes[e] > 0) limit = std::min(limit, limits.max_bytes[e]);
-    }
-    c.bytes = std::max(floor == std::numeric_limits<std::size_t>::max() ? 0 : floor,
-                       limit == std::numeric_limits<std::size_t>::max() ? 0 : limit + 1);
+    c.bytes = limits.at_least();
     return c;
   }
   return std::move(*best);  // Float always yields a candidate without limits
