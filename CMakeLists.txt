@@ -72,6 +72,10 @@ set_target_properties(rotclean PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # take the root of a negative number, so results are the same; see src/vector_kernel.hpp).
 set_source_files_properties(src/quat_fast.cpp src/measure_lanes.cpp PROPERTIES COMPILE_OPTIONS
                                                                   -fno-math-errno)
+# The lossless bound's kernel selects with comparisons; it never reads FP exception flags, so they
+# may be evaluated speculatively (values are the same) and GCC if-converts and vectorizes it.
+set_source_files_properties(src/lossless_bound.cpp PROPERTIES COMPILE_OPTIONS
+                            "-fno-math-errno;-fno-trapping-math")
 
 # The command line.
 file(GLOB ROTCLEAN_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli/*.cpp)

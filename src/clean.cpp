@@ -27,6 +27,7 @@
 #include "clean_compress.hpp"
 #include "content_set.hpp"
 #include "glb.hpp"
+#include "lossless_bound.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/gltf_io.hpp"
 #include "rotclean/meshopt_quat.hpp"
@@ -331,8 +332,9 @@ void report_output(CleanRun& run, AnimationRun& a, const Animation& anim) {
   ContentSet anim_out;
   auto count_out = [&](const std::pair<std::string, ContentSet::Parts>& content,
                        std::size_t bytes) {
-    if (anim_out.insert(content.first, content.second)) a.ar.rotation_bytes_out += bytes;
-    if (run.seen_out.insert(content.first, content.second))
+    const std::string key = ContentSet::key(content.first, content.second);
+    if (anim_out.insert(key, content.first, content.second)) a.ar.rotation_bytes_out += bytes;
+    if (run.seen_out.insert(key, content.first, content.second))
       run.report.totals.rotation_bytes_out += bytes;
   };
   for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
@@ -372,12 +374,24 @@ void report_errors(CleanRun& run, AnimationRun& a, const Animation& anim) {
       ref_ptrs.push_back(a.reference_is_track[ri] ? &anim.rotations[ri].track : &a.reference[ri]);
       out_ptrs.push_back(a.played.empty() ? &anim.rotations[ri].track : &a.played[ri]);
     }
-    MeasureOptions mo;
-    mo.shell_mm = run.options.shell_mm;
-    mo.subdivisions = std::max(4, run.options.measure_subdivisions);
-    mo.jobs = run.options.jobs;
-    a.errors =
-        detail::measure_for_player(run.skeleton, anim, ref_ptrs, out_ptrs, mo, run.options.player);
+    // Written tracks that are the reference's own differ only as three.js decodes them (the
+    // other players show the reference itself): a proven bound, without sampling.
+    const bool own = std::equal(ref_ptrs.begin(), ref_ptrs.end(), out_ptrs.begin());
+    std::optional<std::vector<NodeError>> bound;
+    if (own && run.options.player == Player::Slerp)
+      bound = detail::bound_decoded_play(run.skeleton, anim, out_ptrs, run.options.shell_mm,
+                                         run.options.jobs);
+    a.ar.errors_bounded = bound.has_value();
+    if (bound) {
+      a.errors = std::move(*bound);
+    } else {
+      MeasureOptions mo;
+      mo.shell_mm = run.options.shell_mm;
+      mo.subdivisions = std::max(4, run.options.measure_subdivisions);
+      mo.jobs = run.options.jobs;
+      a.errors = detail::measure_for_player(run.skeleton, anim, ref_ptrs, out_ptrs, mo,
+                                            run.options.player);
+    }
   }
   const std::vector<NodeError>& errors = a.errors;
   const std::vector<double> bound =
@@ -399,6 +413,7 @@ void report_errors(CleanRun& run, AnimationRun& a, const Animation& anim) {
 
 void add_totals(Totals& totals, const AnimationReport& ar) {
   totals.nodes_over_budget += ar.nodes_over_budget;
+  totals.errors_bounded = totals.errors_bounded || ar.errors_bounded;
   for (const ChannelReport& cr : ar.channels) {
     totals.channels += 1;
     totals.keys_in += cr.keys_in;

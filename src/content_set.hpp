@@ -22,15 +22,23 @@ class ContentSet {
  public:
   using Parts = std::array<std::span<const unsigned char>, 3>;
 
-  // True when no content with this header and these parts was inserted before.
-  bool insert(const std::string& header, const Parts& parts) {
+  // The fingerprint insert() files a content under: computed once, it serves several sets.
+  static std::string key(const std::string& header, const Parts& parts) {
     Fingerprint f;
     f.add(header.data(), header.size());
     for (const auto& p : parts) {
       f.add(p.size());
       f.add(p.data(), p.size());
     }
-    std::vector<Entry>& same = entries_[f.bytes()];
+    return f.bytes();
+  }
+
+  // True when no content with this header and these parts was inserted before.
+  bool insert(const std::string& header, const Parts& parts) {
+    return insert(key(header, parts), header, parts);
+  }
+  bool insert(const std::string& key, const std::string& header, const Parts& parts) {
+    std::vector<Entry>& same = entries_[key];
     for (const Entry& e : same)
       if (e.header == header &&
           std::equal(e.parts.begin(), e.parts.end(), parts.begin(),

@@ -20,9 +20,15 @@ struct Fingerprint {
   }
   void add(const void* data, std::size_t bytes) {
     const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t k = 0; k < bytes; k += 8) {
+    std::size_t k = 0;
+    for (; k + 8 <= bytes; k += 8) {  // a fixed-size copy is one load, not a call
+      std::uint64_t w;
+      std::memcpy(&w, p + k, 8);
+      add(w);
+    }
+    if (k < bytes) {  // the tail, zero-padded
       std::uint64_t w = 0;
-      std::memcpy(&w, p + k, std::min<std::size_t>(8, bytes - k));
+      std::memcpy(&w, p + k, bytes - k);
       add(w);
     }
   }

@@ -156,10 +156,11 @@ std::string totals_line(const CleanReport& r) {
          ", " + std::to_string(t.channels) + " rotation channel" + (t.channels == 1 ? "" : "s") +
          ", keys " + std::to_string(t.keys_in) + " -> " + std::to_string(t.keys_out) + ", " +
          std::to_string(t.flips_fixed) + " flips fixed, " + std::to_string(t.normalized) +
-         " normalized, max " + format("%.5f", t.max_angle_deg) + " deg, " +
-         format("%.4f", t.max_object_mm) + " mm; rotation data " +
-         std::to_string(t.rotation_bytes_in) + " -> " + std::to_string(t.rotation_bytes_out) +
-         " bytes" + (r.options.write.meshopt ? " before meshopt compression" : "") +
+         " normalized, " + (t.errors_bounded ? "at most " : "max ") +
+         format("%.5f", t.max_angle_deg) + " deg, " + format("%.4f", t.max_object_mm) +
+         " mm; rotation data " + std::to_string(t.rotation_bytes_in) + " -> " +
+         std::to_string(t.rotation_bytes_out) + " bytes" +
+         (r.options.write.meshopt ? " before meshopt compression" : "") +
          (t.rotation_bytes_in > 0
               ? " (" + format("%.1f", 100.0 * ratio(t.rotation_bytes_out, t.rotation_bytes_in)) +
                     " %)"
@@ -204,6 +205,7 @@ std::string report_json(const CleanReport& r) {
                      {"budget_scale", a.budget_scale},
                      {"budget_evaluations", a.budget_evaluations},
                      {"nodes_over_budget", a.nodes_over_budget},
+                     {"errors_bounded", a.errors_bounded},
                      {"channels", channels}});
   }
   j["animations"] = anims;
@@ -219,7 +221,8 @@ std::string report_json(const CleanReport& r) {
                  {"rotation_bytes_in", t.rotation_bytes_in},
                  {"rotation_bytes_out", t.rotation_bytes_out},
                  {"ratio", ratio(t.rotation_bytes_out, t.rotation_bytes_in)},
-                 {"nodes_over_budget", t.nodes_over_budget}};
+                 {"nodes_over_budget", t.nodes_over_budget},
+                 {"errors_bounded", t.errors_bounded}};
   return j.dump(2) + "\n";
 }
 
@@ -239,6 +242,9 @@ std::string report_table(const CleanReport& r) {
   if (!r.animations.empty() && t.channels > 0)
     s += "(* = skin joint; errors vs. the source as a glTF player plays it, shell " +
          format("%g", r.options.shell_mm) + " mm)\n";
+  if (t.errors_bounded)
+    s += "(\"at most\": the keys written are the source's but for signs and float rounding; the "
+         "errors are a proven bound of what three.js's decoding moves, not sampled)\n";
   return s;
 }
 

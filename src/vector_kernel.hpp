@@ -10,6 +10,11 @@
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define ROTCLEAN_VECTOR_KERNEL \
   __attribute__((target_clones("avx2", "default"), optimize("vect-cost-model=dynamic")))
+// ROTCLEAN_NO_TREE_PRE, beside it on a kernel whose iterations share a value (key k + 1 of one
+// is key k of the next): PRE would carry it from one iteration into the next, a dependence that
+// keeps the loop scalar.
+#define ROTCLEAN_NO_TREE_PRE __attribute__((optimize("no-tree-pre")))
 #else
 #define ROTCLEAN_VECTOR_KERNEL
+#define ROTCLEAN_NO_TREE_PRE
 #endif

@@ -71,9 +71,18 @@ TEST_P(ThreePlayback, SourceRateIsInvisibleToThreeJs) {
   EXPECT_LE(three["max_angle_deg"].get<double>(), 0.01) << three.dump();
   auto rep = read_json(report);
   ASSERT_FALSE(rep.is_discarded());
-  // rotclean's metric plays the written float keys as decoded, so their own rounding (|q|^2 off
-  // 1 by up to ~2.4e-7) counts: ~0.01 mm at RecursiveSkeletons' longest levers.
-  EXPECT_LE(rep["totals"]["max_object_mm"].get<double>(), 0.02);
+  // The written float keys are played as decoded, so their own lengths count (rounding, |q|^2
+  // off 1 by up to ~2.4e-7, and the source's own keys within 1e-3 of unit, which a clean keeps).
+  // Where every written track is the source's own, the report's errors are a proven bound
+  // (README): never below what three.js shows, and still float noise (Fox's long levers: 0.03 mm).
+  // The judge also normalizes the original's rest rotations, which both files store alike (one of
+  // InterpolationTest's is 1e-7 off unit: 6e-6 mm): that much is the judge's alone.
+  const auto& totals = rep["totals"];
+  if (totals["errors_bounded"].get<bool>()) {
+    EXPECT_GE(totals["max_object_mm"].get<double>(), three["max_object_mm"].get<double>() - 1e-5);
+    EXPECT_GE(totals["max_angle_deg"].get<double>(), three["max_angle_deg"].get<double>() - 1e-9);
+  }
+  EXPECT_LE(totals["max_object_mm"].get<double>(), 0.05);
 }
 
 // Resampled at 30 Hz the output really differs; the report's max object-space error must be the

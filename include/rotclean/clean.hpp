@@ -83,6 +83,9 @@ struct AnimationReport {
   double budget_scale = 1.0;           // the refined budget's scale over the guaranteed split
   int budget_evaluations = 0;          // full-pose evaluations the refinement ran
   std::size_t nodes_over_budget = 0;   // nodes whose measured error exceeds their bound
+  // The errors are a proven bound, not measured: every written track is the source's own keys
+  // (but for signs and float rounding), which only three.js plays differently (README).
+  bool errors_bounded = false;
 };
 
 struct Totals {
@@ -97,6 +100,7 @@ struct Totals {
   std::size_t rotation_bytes_in = 0;
   std::size_t rotation_bytes_out = 0;
   std::size_t nodes_over_budget = 0;
+  bool errors_bounded = false;  // some animation's errors are a bound (AnimationReport)
 };
 
 struct CleanReport {

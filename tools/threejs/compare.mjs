@@ -148,6 +148,7 @@ const byName = pairByName ? pairedByName(nodesA, nodeMap(b)) : null;
 const nodesB = byName ? byName.paired : nodeMap(b);
 const shell = shellMm / 1000;
 const result = { animations: [], max_object_mm: 0, max_angle_deg: 0 };
+const qa = new THREE.Quaternion(), qb = new THREE.Quaternion();
 if (byName) result.unpaired = byName.unpaired;
 const axes = [];
 for (const s of [1, -1]) for (let k = 0; k < 3; ++k) { const v = [0, 0, 0]; v[k] = s; axes.push(v); }
@@ -182,7 +183,10 @@ for (let ai = 0; ai < a.animations.length; ++ai) {
       }
       // 2 acos|dot| in a form that stays accurate near zero: |a - s b| = 2 sin(angle / 4) and
       // |a + s b| = 2 cos(angle / 4) for unit quaternions, so angle = 4 atan2(|a - s b|, |a + s b|).
-      const qa = oa.quaternion, qb = ob.quaternion;
+      // The rotations' angle: both made unit first (a decoded key's length is no rotation; what
+      // it does to the subtree is in the millimetres above).
+      qa.copy(oa.quaternion).normalize();
+      qb.copy(ob.quaternion).normalize();
       const s = qa.dot(qb) < 0 ? -1 : 1;
       const dm = Math.hypot(qa.x - s * qb.x, qa.y - s * qb.y, qa.z - s * qb.z, qa.w - s * qb.w);
       const dp = Math.hypot(qa.x + s * qb.x, qa.y + s * qb.y, qa.z + s * qb.z, qa.w + s * qb.w);
