@@ -137,6 +137,21 @@ std::vector<double> object_error_bound_mm(const Skeleton& skeleton,
   return out;
 }
 
+std::vector<double> alone_chords(const Skeleton& skeleton, std::span<const double> bound_mm,
+                                 double shell_mm, double slack) {
+  const std::size_t n = skeleton.parent.size();
+  const Levers levers = rest_levers(skeleton);
+  // object_error_bound_mm's one term for a rotation of pi / 3 (a chord of 1, up to rounding).
+  const double unit_chord = 2.0 * std::sin(0.5 * std::min(kPi / 3.0, kPi));
+  std::vector<double> chord(n, 2.0);
+  for (std::size_t v = 0; v < n && v < bound_mm.size(); ++v)
+    for_chain(skeleton, levers, static_cast<int>(v), shell_mm * 1e-3, [&](int a, double d) {
+      const double unit = unit_chord * levers.kappa[a] * d * 1e3;
+      if (unit > 0.0) chord[a] = std::min(chord[a], slack * bound_mm[v] / unit);
+    });
+  return chord;
+}
+
 std::size_t tighten(const Skeleton& skeleton, std::span<const double> measured_mm,
                     const BudgetOptions& options, std::vector<NodeTolerance>& tolerances,
                     double safety) {

@@ -37,29 +37,25 @@ struct Rescue {
   std::size_t saving = 0;
 };
 
-// The largest tolerance node `a` could take if it alone erred, the split's guaranteed bound
+// Per node, the largest tolerance it could take if it alone erred, the split's guaranteed bound
 // allowing kRescueSlack times every vertex bound (the bound is a sum over the chain, exact for a
 // straight chain; a rescue beyond it cannot hold however the others are tightened).
-double alone_limit_rad(const Skeleton& skeleton, const std::vector<double>& bound, double shell_mm,
-                       std::size_t a) {
-  std::vector<double> angle(skeleton.parent.size(), 0.0);
-  angle[a] = std::numbers::pi / 3.0;  // a chord of 1
-  const std::vector<double> unit = object_error_bound_mm(skeleton, angle, shell_mm);
-  double chord = 2.0;
-  for (std::size_t v = 0; v < unit.size() && v < bound.size(); ++v)
-    if (unit[v] > 0.0) chord = std::min(chord, kRescueSlack * bound[v] / unit[v]);
-  return 2.0 * std::asin(0.5 * chord);
+std::vector<double> alone_limits_rad(const Skeleton& skeleton, const std::vector<double>& bound,
+                                     double shell_mm) {
+  std::vector<double> limit = alone_chords(skeleton, bound, shell_mm, kRescueSlack);
+  for (double& l : limit) l = 2.0 * std::asin(0.5 * l);
+  return limit;
 }
 
 std::vector<Rescue> find_rescues(const Compressor& comp, const Pass& pass,
                                  const std::vector<double>& bound) {
   const std::size_t tracks = comp.cleaned.size();
   std::vector<Rescue> found(tracks);
+  const std::vector<double> limits = alone_limits_rad(comp.skeleton, bound, comp.options.shell_mm);
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
     if (c.encoding != Encoding::Float || c.tolerance_rad <= 0.0 || c.dropped || c.constant) return;
-    const auto node = static_cast<std::size_t>(comp.anim.rotations[i].node);
-    const double limit = alone_limit_rad(comp.skeleton, bound, comp.options.shell_mm, node);
+    const double limit = limits[static_cast<std::size_t>(comp.anim.rotations[i].node)];
     for (int k = 1; k <= kRescueSteps; ++k) {
       const double tol = c.tolerance_rad * std::pow(2.0, 0.5 * k);
       if (tol > std::sqrt(2.0) * limit) return;  // the step before it failed
@@ -168,12 +164,13 @@ int rescue_floats(const Skeleton& skeleton, const BudgetOptions& bo,
 // makes a looser budget store more than a tighter one. Such tracks get those codes, all at once
 // and then (up to kFallbackSingles) one by one from the largest saving, where the full pose still
 // holds on the final grid.
-// A track whose codes err more than it could take alone (alone_limit_rad) is not tried.
+// A track whose codes err more than it could take alone (alone_limits_rad) is not tried.
 int integer_fallback(const Compressor& comp, const std::vector<double>& bound, Pass& pass,
                      std::vector<NodeError>& errors) {
   const std::size_t tracks = comp.cleaned.size();
   std::vector<std::optional<Candidate>> alt(tracks);
   std::vector<std::size_t> saving(tracks, 0);
+  const std::vector<double> limits = alone_limits_rad(comp.skeleton, bound, comp.options.shell_mm);
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
     if (c.encoding != Encoding::Float || c.constant || c.dropped || c.tolerance_rad <= 0.0 ||
@@ -181,8 +178,7 @@ int integer_fallback(const Compressor& comp, const std::vector<double>& bound, P
       return;
     auto found = comp.every_key_int16(i);
     if (!found || candidate_bytes(found->first) >= candidate_bytes(c)) return;
-    const auto node = static_cast<std::size_t>(comp.anim.rotations[i].node);
-    if (found->second > alone_limit_rad(comp.skeleton, bound, comp.options.shell_mm, node)) return;
+    if (found->second > limits[static_cast<std::size_t>(comp.anim.rotations[i].node)]) return;
     found->first.tolerance_rad = c.tolerance_rad;
     saving[i] = candidate_bytes(c) - candidate_bytes(found->first);
     alt[i] = std::move(found->first);

@@ -66,6 +66,13 @@ std::vector<NodeTolerance> split_budget(const Skeleton& skeleton, const BudgetOp
 std::vector<double> object_error_bound_mm(const Skeleton& skeleton,
                                           std::span<const double> angle_rad, double shell_mm);
 
+// Per node a, the largest chord (2 sin(angle / 2), at most 2) node a's rotation could err by
+// alone with object_error_bound_mm keeping every node v it moves within slack * bound_mm[v]:
+// min over v of slack * bound_mm[v] / (object_error_bound_mm's v for a chord of 1 at a), the
+// same figures as one object_error_bound_mm call per node, in one walk of the hierarchy.
+std::vector<double> alone_chords(const Skeleton& skeleton, std::span<const double> bound_mm,
+                                 double shell_mm, double slack);
+
 // After a full-pose check: for each node whose measured error (mm) exceeds its bound, scales the
 // tolerance of every animated node on its chain by safety * bound / measured (never loosening).
 // Returns the number of nodes that were over their bound.
