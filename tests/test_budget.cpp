@@ -213,6 +213,49 @@ TEST(Budget, GuaranteeHoldsForRandomErrorsOnRandomScaledTrees) {
   }
 }
 
+// alone_chords: node a erring alone by the angle of its chord keeps every vertex within slack
+// times its bound, by independent forward kinematics; and its figures are exactly those of one
+// object_error_bound_mm per node (the rescue's limits before they were computed in one walk).
+TEST(Budget, AloneChordsHoldAloneAndMatchThePerNodeBound) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0), len(0.02, 0.3), sc(0.5, 2.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int trial = 0; trial < 12; ++trial) {
+    const int n = 12;
+    std::vector<int> parent{-1};
+    std::vector<glm::dvec3> t{glm::dvec3(0.0)};
+    for (int i = 1; i < n; ++i) {
+      parent.push_back(std::uniform_int_distribution<int>(std::max(0, i - 3), i - 1)(rng));
+      t.push_back(glm::normalize(glm::dvec3(uni(rng), uni(rng), uni(rng))) * len(rng));
+    }
+    Skeleton s = make(parent, t);
+    for (int i = 0; i < n; ++i) {
+      s.rest_rotation[i] = glm::normalize(glm::dquat(g(rng), g(rng), g(rng), g(rng)));
+      s.rest_scale[i] = trial % 3 == 0 ? glm::dvec3(sc(rng), sc(rng), sc(rng)) : glm::dvec3(1.0);
+    }
+    std::vector<double> bound(n);
+    for (double& b : bound) b = 0.01 + 0.1 * std::abs(uni(rng));
+    const double slack = trial % 2 ? 2.0 : 1.0;
+    const std::vector<double> chords = alone_chords(s, bound, 30.0, slack);
+    for (int a = 0; a < n; ++a) {
+      std::vector<double> angle(n, 0.0);
+      angle[a] = kPi / 3.0;
+      const std::vector<double> unit = object_error_bound_mm(s, angle, 30.0);
+      double chord = 2.0;
+      for (int v = 0; v < n; ++v)
+        if (unit[v] > 0.0) chord = std::min(chord, slack * bound[v] / unit[v]);
+      EXPECT_EQ(chords[a], chord) << trial << " " << a;
+      for (int draw = 0; draw < 20; ++draw) {
+        std::vector<glm::dquat> err(s.rest_rotation);
+        const glm::dvec3 axis = glm::normalize(glm::dvec3(g(rng), g(rng), g(rng)));
+        err[a] = s.rest_rotation[a] * glm::angleAxis(2.0 * std::asin(0.5 * chords[a]), axis);
+        const std::vector<double> d = displacement(s, s.rest_rotation, err, 0.03);
+        for (int v = 0; v < n; ++v) EXPECT_LE(d[v] * 1e3, slack * bound[v] * (1 + 1e-9));
+      }
+    }
+  }
+}
+
 TEST(Budget, ScaledArmatureGetsTheSameModelSpaceTolerances) {
   // The same chain in metres, and in centimetres under a 0.01 root scale.
   std::vector<int> parent{-1, 0, 1, 2};
