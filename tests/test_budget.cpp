@@ -175,25 +175,32 @@ TEST(Budget, TenJointChainTipHoldsOnlyWithTheSplit) {
       refined.evaluations, verified.worst_mm[9], verified.keys);
 }
 
-TEST(Budget, GuaranteeHoldsForRandomErrorsOnRandomScaledTrees) {
-  std::mt19937 rng(17);
+// A random tree of n nodes (each a child of one of the three before it, bones of 2-30 cm in
+// random directions) with random rest rotations and uniform scales of 0.5 to 2, or non-uniform.
+Skeleton random_scaled_tree(std::mt19937& rng, int n, bool non_uniform) {
   std::uniform_real_distribution<double> uni(-1.0, 1.0), len(0.02, 0.3), sc(0.5, 2.0);
   std::normal_distribution<double> g(0.0, 1.0);
-  auto random_rotation = [&] { return glm::normalize(glm::dquat(g(rng), g(rng), g(rng), g(rng))); };
+  std::vector<int> parent{-1};
+  std::vector<glm::dvec3> t{glm::dvec3(0.0)};
+  for (int i = 1; i < n; ++i) {
+    parent.push_back(std::uniform_int_distribution<int>(std::max(0, i - 3), i - 1)(rng));
+    t.push_back(glm::normalize(glm::dvec3(uni(rng), uni(rng), uni(rng))) * len(rng));
+  }
+  Skeleton s = make(parent, t);
+  for (int i = 0; i < n; ++i) {
+    s.rest_rotation[i] = glm::normalize(glm::dquat(g(rng), g(rng), g(rng), g(rng)));
+    const double u = sc(rng);
+    s.rest_scale[i] = non_uniform ? glm::dvec3(sc(rng), sc(rng), sc(rng)) : glm::dvec3(u);
+  }
+  return s;
+}
+
+TEST(Budget, GuaranteeHoldsForRandomErrorsOnRandomScaledTrees) {
+  std::mt19937 rng(17);
+  std::normal_distribution<double> g(0.0, 1.0);
   for (int trial = 0; trial < 20; ++trial) {
     const int n = 14;
-    std::vector<int> parent{-1};
-    std::vector<glm::dvec3> t{glm::dvec3(0.0)};
-    for (int i = 1; i < n; ++i) {
-      parent.push_back(std::uniform_int_distribution<int>(std::max(0, i - 3), i - 1)(rng));
-      t.push_back(glm::normalize(glm::dvec3(uni(rng), uni(rng), uni(rng))) * len(rng));
-    }
-    Skeleton s = make(parent, t);
-    for (int i = 0; i < n; ++i) {
-      s.rest_rotation[i] = random_rotation();
-      const double u = sc(rng);  // uniform scales (0.5 to 2), one in three non-uniform
-      s.rest_scale[i] = trial % 3 == 0 ? glm::dvec3(sc(rng), sc(rng), sc(rng)) : glm::dvec3(u);
-    }
+    const Skeleton s = random_scaled_tree(rng, n, trial % 3 == 0);  // one in three non-uniform
     BudgetOptions options;
     options.node_error_mm = {{n - 1, 0.02}};
     const std::vector<NodeTolerance> split = split_budget(s, options);
@@ -218,21 +225,11 @@ TEST(Budget, GuaranteeHoldsForRandomErrorsOnRandomScaledTrees) {
 // object_error_bound_mm per node (the rescue's limits before they were computed in one walk).
 TEST(Budget, AloneChordsHoldAloneAndMatchThePerNodeBound) {
   std::mt19937 rng(23);
-  std::uniform_real_distribution<double> uni(-1.0, 1.0), len(0.02, 0.3), sc(0.5, 2.0);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
   std::normal_distribution<double> g(0.0, 1.0);
   for (int trial = 0; trial < 12; ++trial) {
     const int n = 12;
-    std::vector<int> parent{-1};
-    std::vector<glm::dvec3> t{glm::dvec3(0.0)};
-    for (int i = 1; i < n; ++i) {
-      parent.push_back(std::uniform_int_distribution<int>(std::max(0, i - 3), i - 1)(rng));
-      t.push_back(glm::normalize(glm::dvec3(uni(rng), uni(rng), uni(rng))) * len(rng));
-    }
-    Skeleton s = make(parent, t);
-    for (int i = 0; i < n; ++i) {
-      s.rest_rotation[i] = glm::normalize(glm::dquat(g(rng), g(rng), g(rng), g(rng)));
-      s.rest_scale[i] = trial % 3 == 0 ? glm::dvec3(sc(rng), sc(rng), sc(rng)) : glm::dvec3(1.0);
-    }
+    const Skeleton s = random_scaled_tree(rng, n, trial % 3 == 0);
     std::vector<double> bound(n);
     for (double& b : bound) b = 0.01 + 0.1 * std::abs(uni(rng));
     const double slack = trial % 2 ? 2.0 : 1.0;
