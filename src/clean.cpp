@@ -169,10 +169,10 @@ struct AnimationRun {
   std::vector<RotationTrack> reference;
   std::vector<char> reference_is_track;
   std::vector<detail::StoredTrack> stored;
-  std::vector<float> grid;            // --rate's uniform grid
-  std::set<std::string> anim_in;      // source accessors counted for this animation
-  std::vector<RotationTrack> played;  // what a player reads when not rc.track (meshopt)
-  std::vector<NodeError> errors;      // the final check's, when compression measured it
+  std::vector<float> grid;                           // --rate's uniform grid
+  std::set<std::string> anim_in;                     // source accessors counted for this animation
+  std::vector<std::optional<RotationTrack>> played;  // what a player reads if not rc.track
+  std::vector<NodeError> errors;  // the final check's, when compression measured it
 };
 
 // The source's own storage of channel ri, and whether it is kept as stored (it carries this
@@ -372,7 +372,8 @@ void report_errors(CleanRun& run, AnimationRun& a, const Animation& anim) {
     std::vector<const RotationTrack*> ref_ptrs, out_ptrs;
     for (std::size_t ri = 0; ri < anim.rotations.size(); ++ri) {
       ref_ptrs.push_back(a.reference_is_track[ri] ? &anim.rotations[ri].track : &a.reference[ri]);
-      out_ptrs.push_back(a.played.empty() ? &anim.rotations[ri].track : &a.played[ri]);
+      out_ptrs.push_back(ri < a.played.size() && a.played[ri] ? &*a.played[ri]
+                                                              : &anim.rotations[ri].track);
     }
     // Written tracks that are the reference's own differ only as three.js decodes them (the
     // other players show the reference itself): a proven bound, without sampling.

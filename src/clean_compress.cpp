@@ -78,14 +78,15 @@ std::size_t stored_bytes(const std::vector<Candidate>& cands) {
   std::size_t bytes = 0;
   for (const Candidate& c : cands) {
     if (c.dropped) continue;
-    const std::size_t keys = c.write.times.size();
+    const RotationTrack& w = *c.write;
+    const std::size_t keys = w.times.size();
     const std::string header = std::to_string(int(c.encoding)) + "/" +
                                std::to_string(c.meshopt_bits) + "/" +
-                               std::to_string(int(c.write.interpolation));
-    if (outputs.insert(header, {bytes_of(c.write.values), bytes_of(c.write.in_tangents),
-                                bytes_of(c.write.out_tangents)}))
+                               std::to_string(int(w.interpolation));
+    if (outputs.insert(header,
+                       {bytes_of(w.values), bytes_of(w.in_tangents), bytes_of(w.out_tangents)}))
       bytes += candidate_bytes(c) - 4 * keys;
-    if (inputs.insert("", {bytes_of(c.write.times), {}, {}})) bytes += 4 * keys;
+    if (inputs.insert("", {bytes_of(w.times), {}, {}})) bytes += 4 * keys;
   }
   return bytes;
 }
@@ -313,8 +314,8 @@ void write_back(Animation& anim, Pass& pass, std::span<const StoredTrack> stored
     t.constant = c.constant;
     t.dropped = c.dropped;
     t.tolerance_rad = c.tolerance_rad;
-    t.played = c.played();
-    rc.track = std::move(c.write);
+    t.played = std::move(c.decoded);  // no copy of the written track, a long clip's keys
+    rc.track = c.write.take();
     rc.encoding = c.encoding;
     rc.meshopt_bits = c.meshopt_bits;
     rc.remove = c.dropped;

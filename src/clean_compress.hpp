@@ -9,6 +9,7 @@
 // (e.g. because resampling alone errs more), the ancestors are tightened and the tracks
 // compressed again; what remains over is reported, never hidden.
 #pragma once
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -20,7 +21,8 @@
 namespace rotclean::detail {
 
 struct TrackOutcome {
-  RotationTrack played;  // what a player reads (decoded), for measuring
+  // What a player reads where it is not the written track (meshopt's decoded keys).
+  std::optional<RotationTrack> played;
   bool constant = false;
   bool dropped = false;
   double tolerance_rad = 0.0;  // the local tolerance it was given (0: not compressed)

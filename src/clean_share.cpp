@@ -9,6 +9,7 @@
 #include <map>
 
 #include "clean_tracks.hpp"
+#include "content_set.hpp"
 #include "rotclean/quantize.hpp"
 
 namespace rotclean::detail {
@@ -17,6 +18,12 @@ namespace {
 
 // The values bytes of an every-key candidate of n keys (its times being the shared input).
 std::size_t values_bytes(std::size_t n, Encoding e) { return encoded_bytes(n, e) - 4 * n; }
+
+// Bit for bit (a float's -0 is not its +0 here).
+template <class T>
+bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return std::ranges::equal(bytes_of(a), bytes_of(b));
+}
 
 }  // namespace
 
@@ -49,7 +56,31 @@ Candidate Compressor::every_key_candidate(std::size_t i, double tol) const {
       compress_linear(cleaned[i], tol, false, every_key, i < memos.size() ? &memos[i] : nullptr);
   full.tolerance_rad = tol;
   prefer_stored(i, full);
+  share_every_key(i, full);
   return full;
+}
+
+// The written track one copy for all: while a candidate holds track i's every-key keys in an
+// encoding, a later one of that encoding shares them when its keys are the same (they are: the
+// codes of a fixed key set do not depend on the tolerance; compared anyway, so nothing rests on
+// it). Once no candidate holds them, they are freed.
+void Compressor::share_every_key(std::size_t i, Candidate& full) const {
+  if (full.decoded || full.meshopt_bits != 0 || i >= cleaned.size()) return;
+  const std::lock_guard<std::mutex> lock(every_key_mutex);
+  if (every_key_written.size() != cleaned.size()) every_key_written.resize(cleaned.size());
+  std::weak_ptr<RotationTrack>& slot =
+      every_key_written[i][static_cast<std::size_t>(full.encoding)];
+  std::shared_ptr<RotationTrack> kept = slot.lock();
+  const RotationTrack& w = *full.write;
+  if (!kept) {
+    kept = std::make_shared<RotationTrack>(full.write.take());
+    slot = kept;
+  } else if (!(kept->interpolation == w.interpolation && same_bytes(kept->times, w.times) &&
+               same_bytes(kept->values, w.values) && same_bytes(kept->in_tangents, w.in_tangents) &&
+               same_bytes(kept->out_tangents, w.out_tangents))) {
+    return;
+  }
+  full.write.share(kept);
 }
 
 namespace {
@@ -67,7 +98,7 @@ bool Compressor::compress_sharing(std::size_t i, double tol, Shared& prepared,
   const std::size_t n = cleaned[i].times.size();
   if (!limits_apply(i) || !(tol > 0.0) || n <= 2) return false;
   Candidate full = every_key_candidate(i, tol);
-  if (full.write.times.size() != n) return false;
+  if (full.write->times.size() != n) return false;
   // share_source_times keeps a reduced candidate in encoding e when it stores no more than the
   // larger of every key's values in e and the full candidate's values: limits per encoding.
   LinearLimits limits;
@@ -97,32 +128,33 @@ struct Group {
   std::vector<std::pair<std::size_t, Candidate>> switches = {};
   std::optional<Candidate> computed = std::nullopt;
 
-  const Candidate& full_of(std::size_t i) {
+  Candidate& full_of(std::size_t i) {
     computed = comp.every_key_candidate(i, out[i].tolerance_rad);
     return *computed;
   }
 
   void consider(std::size_t i) {
-    const std::size_t k = out[i].write.times.size();
+    const std::size_t k = out[i].write->times.size();
     const std::size_t own_values = values_bytes(n, out[i].encoding);
     if (k == n) {
       paid = true;
       // Where limits apply, a track that keeps every key takes its every-key candidate (the
       // same keys, made unit as the source's were): the one run() stands in with for a track
-      // over its limits, which may be such a track.
+      // over its limits, which may be such a track. The group's input is paid now, so the
+      // group switches: taken at once, not held beside the track's own (a long clip's keys).
       if (!comp.limits_apply(i)) return;
-      const Candidate& full = full_of(i);
-      if (full.write.times.size() == n && values_bytes(n, full.encoding) <= own_values)
-        switches.emplace_back(i, full);
+      Candidate& full = full_of(i);
+      if (full.write->times.size() == n && values_bytes(n, full.encoding) <= own_values)
+        out[i] = std::move(full);
       return;
     }
     const std::size_t reduced = encoded_bytes(k, out[i].encoding);  // values + own times
     if (reduced <= own_values) return;
-    const Candidate& full = full_of(i);
+    Candidate& full = full_of(i);
     const std::size_t values = values_bytes(n, full.encoding);
-    if (full.write.times.size() != n || values >= reduced) return;
+    if (full.write->times.size() != n || values >= reduced) return;
     gain += reduced - values;
-    switches.emplace_back(i, full);
+    switches.emplace_back(i, std::move(full));
   }
 };
 

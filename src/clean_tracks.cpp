@@ -76,18 +76,20 @@ bool meshopt_allowed(const CleanOptions& o) {
 // Keys a player reads exactly as written.
 void set_keys(Candidate& c, Interpolation interp, std::vector<float> times,
               std::vector<glm::quat> values) {
-  c.write.interpolation = interp;
-  c.write.times = std::move(times);
-  c.write.values = std::move(values);
+  RotationTrack& w = c.write.edit();
+  w.interpolation = interp;
+  w.times = std::move(times);
+  w.values = std::move(values);
   c.decoded.reset();
 }
 
 // Keys a player reads decoded from what is written (meshopt's filter).
 void set_keys(Candidate& c, Interpolation interp, std::vector<float> times,
               std::vector<glm::quat> write, std::vector<glm::quat> played) {
-  c.write.interpolation = interp;
-  c.write.times = times;
-  c.write.values = std::move(write);
+  RotationTrack& w = c.write.edit();
+  w.interpolation = interp;
+  w.times = times;
+  w.values = std::move(write);
   c.decoded = RotationTrack{};
   c.decoded->interpolation = interp;
   c.decoded->times = std::move(times);
@@ -110,15 +112,15 @@ void prefer_meshopt(Candidate& c, const RotationTrack& src, double tol, const Cl
     times = std::move(r.times);
     values = std::move(r.values);
   } else {
-    times = c.write.times;  // STEP merge or every key: same keys as the plain candidate
-    values = c.write.values;
+    times = c.write->times;  // STEP merge or every key: same keys as the plain candidate
+    values = c.write->values;
     if (c.encoding != Encoding::Float) {  // the plain candidate holds decoded keys: use unit ones
       for (glm::quat& q : values) q = glm::normalize(q);
     }
   }
   auto m = try_meshopt(src, times, values, tol, o.player, std::max(4, o.measure_subdivisions));
   if (!m) return;
-  if (times.size() > c.write.times.size() && c.encoding != Encoding::Float) return;
+  if (times.size() > c.write->times.size() && c.encoding != Encoding::Float) return;
   c.encoding = Encoding::Int16;
   c.meshopt_bits = m->first;
   set_keys(c, src.interpolation, std::move(times), std::move(values), std::move(m->second));
@@ -151,8 +153,8 @@ Candidate compress_step(const RotationTrack& src, double tol, const CleanOptions
       if (!q || step_error(src, times, q->decoded) > tol) continue;
       set_keys(c, Interpolation::Step, times, q->decoded);
     }
-    if (!best || encoded_bytes(c.write.times.size(), enc) <
-                     encoded_bytes(best->write.times.size(), best->encoding))
+    if (!best || encoded_bytes(c.write->times.size(), enc) <
+                     encoded_bytes(best->write->times.size(), best->encoding))
       best = std::move(c);
   }
   if (meshopt_allowed(o)) prefer_meshopt(*best, src, tol, o, ReduceOptions{});
@@ -178,7 +180,7 @@ void keep_duration_and_channels(const Animation& anim, std::vector<Candidate>& c
                                 std::span<const RotationTrack> cleaned) {
   auto any_cover = [&] {
     for (std::size_t i = 0; i < cands.size(); ++i)
-      if (!cands[i].dropped && covers(cands[i].write.times, anim)) return true;
+      if (!cands[i].dropped && covers(cands[i].write->times, anim)) return true;
     for (const Vec3Channel& t : anim.translations)
       if (covers(t.track.times, anim)) return true;
     for (const Vec3Channel& t : anim.scales)
@@ -229,9 +231,9 @@ double angle_rad(const glm::quat& a, const glm::quat& b) {
 bool compressible(const RotationTrack& t) { return !t.times.empty(); }
 
 std::size_t candidate_bytes(const Candidate& c) {
-  const std::size_t keys = c.write.times.size();
+  const std::size_t keys = c.write->times.size();
   const std::size_t per = encoded_bytes(1, c.encoding) - 4;  // one quaternion
-  return keys * (4 + per * (c.write.interpolation == Interpolation::CubicSpline ? 3 : 1));
+  return keys * (4 + per * (c.write->interpolation == Interpolation::CubicSpline ? 3 : 1));
 }
 
 std::optional<std::pair<Candidate, double>> Compressor::every_key_int16(std::size_t i) const {
@@ -253,7 +255,7 @@ void Compressor::prefer_stored(std::size_t i, Candidate& c) const {
   if (i >= stored.size() || !stored[i].usable || c.dropped) return;
   const StoredTrack& st = stored[i];
   if (encoded_bytes(st.track.times.size(), st.encoding) >
-      encoded_bytes(c.write.times.size(), c.encoding))
+      encoded_bytes(c.write->times.size(), c.encoding))
     return;
   // Stored integers point the right way but are not unit length: what a player that does
   // not renormalize adds must fit the tolerance too (on a rig 100 units tall it often does
@@ -352,7 +354,7 @@ void Compressor::one_key_constants(std::vector<Candidate>& out) const {
   for (std::size_t i = 0; i < out.size(); ++i) {
     const Candidate& c = out[i];
     if (c.dropped) continue;
-    const RotationTrack& w = c.write;
+    const RotationTrack& w = *c.write;
     const bool blend =
         w.interpolation == Interpolation::Linear || w.interpolation == Interpolation::Step;
     if (blend && w.times.size() >= 2 && w.values.size() == w.times.size() && all_equal(w.values) &&
@@ -366,7 +368,7 @@ void Compressor::one_key_constants(std::vector<Candidate>& out) const {
   for (const Vec3Channel& t : anim.scales) spanned = spanned || covers(t.track.times, anim);
   for (std::size_t k = spanned ? 0 : 1; k < still.size(); ++k) {
     Candidate& c = out[still[k]];
-    for (RotationTrack* t : {&c.write, c.decoded ? &*c.decoded : nullptr})
+    for (RotationTrack* t : {&c.write.edit(), c.decoded ? &*c.decoded : nullptr})
       if (t) {
         t->times.resize(1);
         t->values.resize(1);
@@ -429,8 +431,8 @@ void Compressor::run_shared(const std::vector<std::size_t>& idx,
       if (auto m = try_meshopt(src, kept, values[k], tol, options.player, ro.subdivisions)) {
         c.encoding = Encoding::Int16;
         c.meshopt_bits = m->first;
-        c.write.values = values[k];
-        c.decoded = c.write;
+        c.write.edit().values = values[k];
+        c.decoded = *c.write;
         c.decoded->values = std::move(m->second);
       }
   }

@@ -4,6 +4,8 @@
 // of an animation (in parallel) and measures the full pose of the result.
 #pragma once
 #include <array>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
 #include <vector>
@@ -16,9 +18,44 @@
 
 namespace rotclean::detail {
 
+// A candidate's written track: its own, or one it shares read-only with other candidates (a
+// track's every-key candidate is the same at every tolerance that picks its encoding, and the
+// passes the refinement holds would otherwise each keep a copy: on a long clip, most of the
+// memory). Reading never copies; edit() and take() copy a shared track first.
+class WrittenTrack {
+ public:
+  WrittenTrack() = default;
+  WrittenTrack& operator=(RotationTrack t) {
+    own_ = std::move(t);
+    shared_.reset();
+    return *this;
+  }
+  const RotationTrack& operator*() const { return shared_ ? *shared_ : own_; }
+  const RotationTrack* operator->() const { return &**this; }
+  RotationTrack& edit() {
+    if (shared_) *this = RotationTrack(*shared_);
+    return own_;
+  }
+  void share(std::shared_ptr<RotationTrack> t) {
+    own_ = RotationTrack{};
+    shared_ = std::move(t);
+  }
+  // The track, moved out where this holds the only reference (the caller's last use of it).
+  RotationTrack take() {
+    if (!shared_) return std::move(own_);
+    RotationTrack t = shared_.use_count() == 1 ? std::move(*shared_) : RotationTrack(*shared_);
+    shared_.reset();
+    return t;
+  }
+
+ private:
+  RotationTrack own_;
+  std::shared_ptr<RotationTrack> shared_;  // never written through while shared
+};
+
 // One track as the pipeline would store it.
 struct Candidate {
-  RotationTrack write;  // what the writer stores (meshopt: the keys it filters)
+  WrittenTrack write;  // what the writer stores (meshopt: the keys it filters)
   // What a player reads when it is not `write` (meshopt's decoded keys); see played().
   std::optional<RotationTrack> decoded;
   Encoding encoding = Encoding::Float;
@@ -27,7 +64,7 @@ struct Candidate {
   bool dropped = false;
   double tolerance_rad = 0.0;
 
-  const RotationTrack& played() const { return decoded ? *decoded : write; }
+  const RotationTrack& played() const { return decoded ? *decoded : *write; }
 };
 
 // The angle between two rotations in radians (quat.hpp's angle_deg).
@@ -74,6 +111,10 @@ struct Compressor {
     std::vector<std::vector<std::pair<Fingerprint, NodeError>>> nodes;
   };
   MeasureMemo* measured = nullptr;
+  // Per track and encoding, the every-key candidate's written track, shared by the candidates
+  // of every pass that holds it (every_key_candidate). Guarded: tracks run on several jobs.
+  mutable std::vector<std::array<std::weak_ptr<RotationTrack>, 3>> every_key_written = {};
+  mutable std::mutex every_key_mutex = {};
 
   // The source's own storage, when it is no larger than `c` (ties keep the source).
   void prefer_stored(std::size_t i, Candidate& c) const;
@@ -84,6 +125,7 @@ struct Compressor {
   Candidate compress_one(std::size_t i, double tol, LinearLimits* limits = nullptr) const;
   // Track i with every key (LINEAR, quantized within `tol`), as share_source_times compares it.
   Candidate every_key_candidate(std::size_t i, double tol) const;
+  void share_every_key(std::size_t i, Candidate& full) const;  // see every_key_written
   // Whether LINEAR track i, collapsed to a constant, keeps a last key: it starts or ends the
   // clip, whose duration a player takes from its inputs.
   bool keeps_duration(std::size_t i) const;
