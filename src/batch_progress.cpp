@@ -93,9 +93,10 @@ void ProgressDisplay::finished(const FileResult& r) {
     if (r.status == FileStatus::Skipped) {
       std::fprintf(stream_, "%sskipped  %s (unchanged)\n", head.c_str(), rel.c_str());
     } else {
-      std::fprintf(stream_, "%scleaned  %s  %.2f s  keys %zu -> %zu  max %.4g deg %.4g mm\n",
+      std::fprintf(stream_, "%scleaned  %s  %.2f s  keys %zu -> %zu  %s %.4g deg %.4g mm\n",
                    head.c_str(), rel.c_str(), r.seconds, r.totals.keys_in, r.totals.keys_out,
-                   r.totals.max_angle_deg, r.totals.max_object_mm);
+                   r.totals.errors_bounded ? "at most" : "max", r.totals.max_angle_deg,
+                   r.totals.max_object_mm);
       for (const auto& w : r.warnings) std::fprintf(stream_, "  warning: %s\n", w.c_str());
     }
     std::fflush(stream_);

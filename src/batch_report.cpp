@@ -28,6 +28,7 @@ std::string report_line(const FileResult& r) {
     j["rotation_bytes_in"] = r.totals.rotation_bytes_in;
     j["rotation_bytes_out"] = r.totals.rotation_bytes_out;
     j["nodes_over_budget"] = r.totals.nodes_over_budget;
+    j["errors_bounded"] = r.totals.errors_bounded;
   }
   if (r.status == FileStatus::Cleaned) j["warnings"] = r.warnings;  // array of strings
   j["seconds"] = r.seconds;

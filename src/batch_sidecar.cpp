@@ -61,6 +61,7 @@ std::optional<Sidecar> read_sidecar(const fs::path& output) {
     s.totals.normalized = t.at("normalized").get<std::size_t>();
     s.totals.max_angle_deg = t.at("max_angle_deg").get<double>();
     s.totals.max_object_mm = t.at("max_object_mm").get<double>();
+    s.totals.errors_bounded = t.value("errors_bounded", false);  // absent before 0.1.0's bound
     return s;
   } catch (const nlohmann::json::exception&) {
     return std::nullopt;
@@ -105,7 +106,8 @@ void write_sidecar(const fs::path& output, const Sidecar& s) {
                  {"flips_fixed", s.totals.flips_fixed},
                  {"normalized", s.totals.normalized},
                  {"max_angle_deg", s.totals.max_angle_deg},
-                 {"max_object_mm", s.totals.max_object_mm}};
+                 {"max_object_mm", s.totals.max_object_mm},
+                 {"errors_bounded", s.totals.errors_bounded}};
   write_atomically(sidecar_path(output), j.dump(2) + "\n");
 }
 

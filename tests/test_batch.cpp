@@ -130,6 +130,7 @@ TEST(Batch, MirrorsTreeValidatorCleanAndIsolatesTheBrokenFile) {
     EXPECT_LE(l["rotation_bytes_out"].get<std::size_t>(), l["rotation_bytes_in"].get<std::size_t>())
         << to;
     EXPECT_LE(l["max_object_mm"].get<double>(), 0.1) << to;
+    EXPECT_FALSE(l["errors_bounded"].get<bool>()) << to;  // compressed: measured, not bounded
     EXPECT_GE(l["seconds"].get<double>(), 0.0);
   }
   // Plan order: sorted by relative path.
@@ -300,6 +301,38 @@ TEST(Batch, FormatConvertsEveryContainerKeepingImagesAndData) {
       EXPECT_EQ(v.errors, 0) << file << ": " << v.raw;
     }
   }
+}
+
+// A lossless batch reports, per file, whether its errors are the proven bound, as `clean
+// --report` of that file says, and its progress line says "at most" for those.
+TEST(Batch, LosslessFilesSayTheirErrorsAreBounds) {
+  TempDir t;
+  make_library(t / "in");
+  auto r = run_cli({"batch", (t / "in").string(), "-o", (t / "out").string(), "--no-reduce",
+                    "--quantize", "float", "--progress", "lines", "--report",
+                    (t / "report.jsonl").string()});
+  EXPECT_EQ(r.exit_code, 1) << r.err;  // the broken file
+  auto files = by_relative(read_jsonl(t / "report.jsonl"));
+  int bounded = 0;
+  for (const auto& [from, to] : kRigs) {
+    const auto& l = files[to];
+    ASSERT_EQ(l["status"], "cleaned") << l;
+    const fs::path report = t / "one.json";
+    ASSERT_EQ(run_cli({"clean", testdata(from).string(), "-o", (t / "one.glb").string(),
+                       "--no-reduce", "--quantize", "float", "--report", report.string(), "-q"})
+                  .exit_code,
+              0);
+    std::ifstream in(report);
+    const auto one = nlohmann::json::parse(in);
+    EXPECT_EQ(l["errors_bounded"], one["totals"]["errors_bounded"]) << to;
+    EXPECT_EQ(l["max_object_mm"], one["totals"]["max_object_mm"]) << to;
+    const bool says = r.err.find("cleaned  " + to) != std::string::npos &&
+                      r.err.find("at most", r.err.find("cleaned  " + to)) <
+                          r.err.find('\n', r.err.find("cleaned  " + to));
+    EXPECT_EQ(says, l["errors_bounded"].get<bool>()) << to << "\n" << r.err;
+    bounded += l["errors_bounded"].get<bool>();
+  }
+  EXPECT_GE(bounded, 5);  // BoxAnimated's half turn, for one, is measured
 }
 
 TEST(Batch, UsageErrorsExitTwo) {
