@@ -414,7 +414,6 @@ void report_errors(CleanRun& run, AnimationRun& a, const Animation& anim) {
 
 void add_totals(Totals& totals, const AnimationReport& ar) {
   totals.nodes_over_budget += ar.nodes_over_budget;
-  totals.errors_bounded = totals.errors_bounded || ar.errors_bounded;
   for (const ChannelReport& cr : ar.channels) {
     totals.channels += 1;
     totals.keys_in += cr.keys_in;
@@ -459,6 +458,14 @@ CleanReport clean_document(Document& doc, const CleanOptions& options) {
     report.animations.push_back(std::move(a.ar));
   }
   report.totals.animations = report.animations.size();
+  // The totals are a bound only when every animation's are (a measured maximum is a grid's).
+  bool any = false, all = true;
+  for (const AnimationReport& ar : report.animations) {
+    if (ar.channels.empty()) continue;
+    any = any || ar.errors_bounded;
+    all = all && ar.errors_bounded;
+  }
+  report.totals.errors_bounded = any && all;
   return report;
 }
 

@@ -342,6 +342,29 @@ TEST(LosslessBound, HoldsAfterALosslessCleanOfEveryTestdataRig) {
   EXPECT_GE(rigs, 10);
 }
 
+// The totals are a bound only when every animation's are: Fox with one animation given a half
+// turn (outside the proof, so measured) reports that one measured and its totals as "max".
+TEST(LosslessBound, TotalsAreABoundOnlyWhenEveryAnimationIs) {
+  Document doc = load(test::testdata("Fox/Fox.glb"));
+  ASSERT_EQ(doc.animations.size(), 3u);
+  RotationTrack& t = doc.animations[1].rotations[0].track;
+  const glm::quat q = t.values[0];
+  t.values[1] = glm::quat(-q.x, q.w, -q.z, q.y);  // (w, x, y, z): orthogonal to key 0
+  CleanOptions o;
+  o.reduce = false;
+  o.quantize = QuantizeMode::Float;
+  const CleanReport report = clean_document(doc, o);
+  EXPECT_TRUE(report.animations[0].errors_bounded);
+  EXPECT_FALSE(report.animations[1].errors_bounded);
+  EXPECT_TRUE(report.animations[2].errors_bounded);
+  EXPECT_FALSE(report.totals.errors_bounded);
+  EXPECT_NE(report_table(report).find(" normalized, max "), std::string::npos);
+  Document whole = load(test::testdata("Fox/Fox.glb"));
+  const CleanReport all = clean_document(whole, o);
+  EXPECT_TRUE(all.totals.errors_bounded);
+  EXPECT_NE(report_table(all).find(" normalized, at most "), std::string::npos);
+}
+
 TEST(LosslessBound, HoldsAfterALosslessCleanOfAGeneratedClip) {
   test::TempDir dir;
   const fs::path clip = dir / "g.glb";

@@ -100,7 +100,7 @@ struct Totals {
   std::size_t rotation_bytes_in = 0;
   std::size_t rotation_bytes_out = 0;
   std::size_t nodes_over_budget = 0;
-  bool errors_bounded = false;  // some animation's errors are a bound (AnimationReport)
+  bool errors_bounded = false;  // every animation's errors are a bound (AnimationReport)
 };
 
 struct CleanReport {
