@@ -6,6 +6,7 @@
 #include <limits>
 #include <optional>
 
+#include "fingerprint.hpp"
 #include "quantize_search.hpp"
 #include "rotclean/compress_memo.hpp"
 #include "rotclean/playback.hpp"
@@ -107,12 +108,31 @@ ReduceResult reduced(const Track& t, double tol, bool measure, std::size_t max_k
   return r;
 }
 
+// Which keys a memo search ran over: times and keys bit for bit.
+std::string keys_fingerprint(std::span<const float> times, std::span<const glm::quat> values) {
+  detail::Fingerprint f;
+  f.add(times.size());
+  f.add(times.data(), times.size_bytes());
+  f.add(values.data(), values.size_bytes());
+  return f.bytes();
+}
+
 // The memo's search over one key set, within `tolerance` (infinity: whatever the tolerance):
 // its codes, per-key freedom, largest key angle and what playing the decoded keys against the
 // source measures. A search that fails records below which tolerance every search fails (a key
 // with no code at all: every tolerance).
 void search_once(const Track& t, std::span<const float> times, std::span<const glm::quat> values,
-                 Encoding enc, double tolerance, CompressMemo::Search& s) {
+                 Encoding enc, double tolerance, CompressMemo::Search& s,
+                 const CompressMemo::Search& other) {
+  // The other search of this encoding over the very same keys: its result is this one's (the
+  // codes do not depend on the tolerance; a whole search's result does not either).
+  std::string keys = keys_fingerprint(times, values);
+  if (other.done && other.keys == keys) {
+    const double fails_below = s.fails_below;
+    s = other;
+    s.fails_below = std::max(fails_below, other.fails_below);
+    return;
+  }
   QuantizeOptions qo;
   qo.tolerance_rad = tolerance;
   double failed = 0.0;
@@ -127,7 +147,8 @@ void search_once(const Track& t, std::span<const float> times, std::span<const g
   s.played_error = t.played_error(times, q->decoded);
   s.length_error = max_length_distortion(q->decoded);
   s.max_angle_rad = q->max_angle_rad;
-  s.codes = std::move(q->codes);
+  s.codes = std::make_shared<const std::vector<std::int16_t>>(std::move(q->codes));
+  s.keys = std::move(keys);
   s.done = true;
 }
 
@@ -147,9 +168,10 @@ bool quantize_fresh(const Track& t, const ReduceResult& r, Encoding enc, double 
     if (!s.done && enc == Encoding::Int16 && 2 * r.values.size() >= t.values.size()) {
       // Once, whatever the tolerance: later reductions of the track reuse its codes.
       const ReduceResult every = keep_every_key(t.times, t.values);
-      search_once(t, every.times, every.values, enc, std::numeric_limits<double>::infinity(), s);
+      search_once(t, every.times, every.values, enc, std::numeric_limits<double>::infinity(), s,
+                  t.memo->search(enc, true));
     }
-    if (s.done) known = detail::KnownCodes{t.values, s.codes, s.free, r.source_index};
+    if (s.done) known = detail::KnownCodes{t.values, *s.codes, s.free, r.source_index};
   }
   double failed = 0.0;
   std::optional<QuantizedTrack> q =
@@ -169,12 +191,13 @@ bool quantize_memoized(const Track& t, const ReduceResult& r, Encoding enc, doub
                        CompressedTrack& c) {
   CompressMemo::Search& s = t.memo->search(enc, !t.options.reduce_keys);
   if (budget < s.fails_below) return false;
-  if (!s.done) search_once(t, r.times, r.values, enc, budget, s);
+  if (!s.done)
+    search_once(t, r.times, r.values, enc, budget, s, t.memo->search(enc, t.options.reduce_keys));
   if (!s.done) return false;
   if (!(s.max_angle_rad <= budget)) return false;  // the search's per-key test
   c.max_angle_rad = s.played_error;
   if (!(s.played_error + s.length_error <= budget)) return false;
-  c.codes = s.codes;
+  c.codes = *s.codes;
   c.values.resize(c.codes.size() / 4);
   auto decode = [enc](std::int16_t code) {
     return enc == Encoding::Int8 ? decode_snorm8(static_cast<std::int8_t>(code))

@@ -12,6 +12,7 @@
 #include "reduce_reference.hpp"
 #include "rotclean/compress_memo.hpp"
 #include "rotclean/quantize.hpp"
+#include "rotclean/quat.hpp"
 #include "rotclean/reduce.hpp"
 
 namespace rotclean {
@@ -94,6 +95,36 @@ TEST(CompressMemo, SameResultsAsWithoutAtEveryToleranceOfARefinement) {
                           std::to_string(reduce_keys) + " scale " + std::to_string(s));
         }
       }
+}
+
+// The pipeline's pattern: one memo serves the track reduced and with every key (the stage's
+// every-key candidates). Where the two searches of an encoding run over the same keys (a noisy
+// track keeps every key), the second takes the first's result and shares its codes; results
+// stay those of no memo, whichever order they come in.
+TEST(CompressMemo, ReducedAndEveryKeySearchesShareCodesOverTheSameKeys) {
+  for (int variant = 0; variant < 4; ++variant) {
+    const bool every_key_first = variant % 2 == 0, unit = variant < 2;
+    test::SmoothTrack t = noisy_track(9, 0.002);
+    // As the clean's tracks are: reduction's every key (made unit) is then the source's. Raw
+    // keys a few ulps off unit are other keys: nothing may be shared then.
+    if (unit) normalize_keys(t.values);
+    CompressMemo memo;
+    for (int round = 0; round < 6; ++round)
+      for (bool reduce_keys : {every_key_first ? false : true, every_key_first ? true : false}) {
+        CompressOptions co;
+        co.reduce.tolerance_rad = 2e-3 * (1.0 + 0.5 * round);
+        co.mode = QuantizeMode::Int16;
+        co.reduce_keys = reduce_keys;
+        const CompressedTrack plain = compress_track(t.times, t.values, co);
+        co.memo = &memo;
+        const CompressedTrack memoized = compress_track(t.times, t.values, co);
+        expect_same(plain, memoized,
+                    "round " + std::to_string(round) + " reduce " + std::to_string(reduce_keys));
+      }
+    ASSERT_TRUE(memo.int16.done && memo.plain16.done);
+    EXPECT_EQ(memo.int16.keys == memo.plain16.keys, unit) << variant;
+    EXPECT_EQ(memo.int16.codes == memo.plain16.codes, unit) << variant;  // one copy of the codes
+  }
 }
 
 // Budgets a few percent apart, up and then down across the range where 8-bit keys start to

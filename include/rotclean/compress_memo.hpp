@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -63,7 +64,10 @@ struct CompressMemo {
   struct Search {
     double fails_below = 0.0;  // every tolerance below this fails at some key
     bool done = false;         // the fields below hold the whole search's result
-    std::vector<std::int16_t> codes;
+    // Shared with the other search of the encoding when both searched the same keys (a track
+    // that keeps every key: the every-key reduction's keys are the source's), `keys` saying which.
+    std::shared_ptr<const std::vector<std::int16_t>> codes;
+    std::string keys;                // a fingerprint of the times and keys searched
     std::vector<std::uint8_t> free;  // per key: 1 where no code was refused for the previous key
     double max_angle_rad = 0.0;
     double played_error = 0.0;  // max_angle_error of the decoded keys against the source
