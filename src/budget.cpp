@@ -220,7 +220,9 @@ RefinedBudget refine_budget(const Skeleton& skeleton, const BudgetOptions& optio
   // one more step follows, so the trials after it are exactly those doubling from 2 makes.
   const double first = max_scale >= 4.0 ? 4.0 : 2.0;
   int steps = bisections;
-  for (double s = first; s <= max_scale; s *= 2.0) {
+  // Powers of two times `first`, counted in integers (exact either way; a float counter is not).
+  for (int k = 0; std::ldexp(first, k) <= max_scale; ++k) {
+    const double s = std::ldexp(first, k);
     if (!passes(s)) {
       bad = s;
       if (s == first && first > 2.0) ++steps;
