@@ -11,6 +11,7 @@
 #include <numbers>
 
 #include "parallel.hpp"
+#include "reduce_math.hpp"
 #include "vector_kernel.hpp"
 
 namespace rotclean::detail {
@@ -18,8 +19,6 @@ namespace rotclean::detail {
 namespace {
 
 constexpr double kRounding = 1e-14;  // what double arithmetic adds to each quantity, generously
-
-glm::dquat to_d(const glm::quat& q) { return glm::dquat(q.w, q.x, q.y, q.z); }
 
 double length2(const glm::dquat& q) { return q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z; }
 
@@ -42,7 +41,7 @@ struct KeyFacts {
 // x / (2 - x) <= x (1 + x) / 2 and x / (2 (1 - x)) <= x (1 + 2x) / 2.
 KeyFacts key_facts(const glm::quat& k) {
   KeyFacts f;
-  f.q = to_d(k);
+  f.q = reduce_detail::to_d(k);
   const double len2 = length2(f.q);
   f.x = std::abs(len2 - 1.0) + 4e-16;
   f.d = 0.5 * f.x * (1.0 + f.x);
