@@ -543,6 +543,7 @@ CleanReport clean_file(const fs::path& in, const fs::path& out, const CleanOptio
                      " is the input file: choose another -o, or pass --in-place to rewrite it");
   LoadOptions load_options;
   load_options.strict = options.strict;
+  load_options.keep_rotation_bytes = false;  // the tracks hold them; only the writer reads on
   Document doc = load(in, load_options);
   // --meshopt chooses keys for the filter; a plain clean may still store fewer bytes in all
   // (the extension's JSON and stream headers, keys chosen by their uncompressed size): both are

@@ -19,6 +19,7 @@
 #include "gltf_loader.hpp"
 #include "gltf_meshopt.hpp"
 #include "gltf_pointer.hpp"
+#include "gltf_release.hpp"
 #include "gltf_uri.hpp"
 #include "gltf_validate.hpp"
 #include "rotclean/error.hpp"
@@ -421,6 +422,7 @@ Document load_impl(std::span<const std::uint8_t> bytes, const std::string& name,
     if (release) std::vector<std::uint8_t>().swap(*release);
     loader.load_nodes();
     loader.load_animations();
+    if (!options.keep_rotation_bytes) detail::release_rewritten_rotation_data(doc, *src);
   } catch (const nlohmann::json::exception& e) {
     // A JSON value of an unexpected type somewhere we read it.
     throw InputError(name + ": malformed glTF JSON: " + e.what());

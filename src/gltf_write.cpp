@@ -27,6 +27,7 @@
 #include "gltf_image.hpp"
 #include "gltf_meshopt.hpp"
 #include "gltf_refs.hpp"
+#include "gltf_release.hpp"
 #include "gltf_uri.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/gltf_io.hpp"
@@ -70,6 +71,14 @@ std::vector<std::uint8_t> read_file(const fs::path& p, const std::string& out_na
 
 }  // namespace
 
+bool detail::writer_keeps_old_data(const json& gltf) {
+  const json* used = find_path(gltf, {"extensionsUsed"});
+  if (used && used->is_array())
+    for (const json& e : *used)
+      if (!e.is_string() || !kHarmlessExtensions.count(e.get<std::string>())) return true;
+  return false;
+}
+
 using detail::gltf_write::Builder;
 using detail::gltf_write::FileCopy;
 using detail::gltf_write::Plan;
@@ -77,12 +86,7 @@ using detail::gltf_write::Target;
 
 namespace detail::gltf_write {
 
-void Builder::decide_mode() {
-  const json* used = find_path(src.json, {"extensionsUsed"});
-  if (used && used->is_array())
-    for (const json& e : *used)
-      if (!e.is_string() || !kHarmlessExtensions.count(e.get<std::string>())) safe = true;
-}
+void Builder::decide_mode() { safe = writer_keeps_old_data(src.json); }
 
 void Builder::mark() {
   old_accessor_count = source_array("accessors").size();

@@ -16,6 +16,11 @@ namespace rotclean {
 
 struct LoadOptions {
   bool strict = false;  // refuse repairable rule breaks instead of repairing them
+  // false: once the tracks hold them, the file's bytes of rotation outputs and key times that
+  // write() writes again from the tracks are freed (on a motion-capture clip, nearly the whole
+  // file). The document writes exactly the same; clean loads so. Nothing is freed where the
+  // writer keeps old data in place (an extension it does not know, EXT_meshopt_compression).
+  bool keep_rotation_bytes = true;
 };
 
 Document load(const std::filesystem::path& path, const LoadOptions& options = {});

@@ -1,0 +1,170 @@
+// LoadOptions::keep_rotation_bytes = false (gltf_release.cpp): the rotation bytes the writer
+// writes again from the tracks are freed, and nothing the writer writes changes. Judged by the
+// written bytes themselves: a document loaded either way writes byte-identical files, as loaded
+// and after a clean, on every testdata rig, a generated clip and synthetic rigs whose rotation
+// data shares accessors and views with data the writer copies.
+#include <gtest/gtest.h>
+
+#include "gltf_accessor.hpp"
+#include "gltf_builder.hpp"
+#include "malformed_cases.hpp"
+#include "rotclean/clean.hpp"
+#include "rotclean/gltf_io.hpp"
+#include "source_file.hpp"
+#include "test_util.hpp"
+
+namespace rotclean {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace rotclean::test;
+using nlohmann::json;
+
+Document load_releasing(const fs::path& file) {
+  LoadOptions o;
+  o.keep_rotation_bytes = false;
+  return load(file, o);
+}
+
+std::size_t buffer_bytes(const Document& doc) {
+  std::size_t n = 0;
+  for (const auto& b : doc.source->model.buffers) n += b.data.size();
+  return n;
+}
+
+// Both loads write the same file, as loaded and after a default clean.
+void expect_same_writes(const fs::path& file) {
+  SCOPED_TRACE(file.string());
+  Document kept = load(file);
+  Document released = load_releasing(file);
+  EXPECT_EQ(write_glb_to_memory(kept), write_glb_to_memory(released));
+  CleanOptions o;
+  o.jobs = 1;
+  clean_document(kept, o);
+  clean_document(released, o);
+  EXPECT_EQ(write_glb_to_memory(kept), write_glb_to_memory(released));
+}
+
+// Rotations in float (strided), shorts (sparse) and bytes, one input shared with a
+// translation (which the writer copies), a scale, morph weights and a second animation.
+Rig mixed_rig() {
+  Rig rig = chain(4);
+  rig.nodes[3].morph_targets = 2;
+  rig.nodes[3].joint = false;
+  const std::vector<float> t = {0, 0.25f, 0.5f, 1};
+  const std::vector<std::array<float, 4>> k = {rot_xyzw({0, 0, 1}, 0), rot_xyzw({0, 0, 1}, 100),
+                                               rot_xyzw({1, 0, 1}, -170), rot_xyzw({0, 1, 0}, 30)};
+  auto rotation = [](int node, std::vector<float> times, std::vector<std::array<float, 4>> keys) {
+    ChannelSpec ch;
+    ch.node = node;
+    ch.times = std::move(times);
+    ch.values = flat(keys);
+    return ch;
+  };
+  ChannelSpec a = rotation(0, t, k);
+  a.output.stride = 20;
+  ChannelSpec b = rotation(1, {}, k);
+  b.shared_input = 0;
+  b.output.component_type = kShortNormalized;
+  b.output.sparse = true;
+  ChannelSpec c = rotation(2, {0.1f, 0.7f}, {k[1], k[2]});
+  c.output.component_type = kByteNormalized;
+  ChannelSpec tr;
+  tr.node = 2;
+  tr.path = "translation";
+  tr.shared_input = 0;
+  tr.values = flat3({{0, 0, 0}, {0.1f, 0, 0}, {0.2f, 0.3f, 0}, {0, 0, 1}});
+  ChannelSpec sc;
+  sc.node = 2;
+  sc.path = "scale";
+  sc.interpolation = "STEP";
+  sc.times = {0.5f, 1.5f};
+  sc.values = flat3({{1, 1, 1}, {2, 2, 2}});
+  ChannelSpec w;
+  w.node = 3;
+  w.path = "weights";
+  w.times = {0, 1, 2};
+  w.values = {0, 0, 1, 0, 0.5f, 0.5f};
+  ChannelSpec second = rotation(3, {0, 2}, {k[0], k[3]});
+  rig.animations = {{"first", {a, b, c, tr, w}}, {"second", {second, sc}}};
+  return rig;
+}
+
+TEST(GltfRelease, EveryTestdataRigWritesTheSame) {
+  for (const fs::path& rig : testdata_rigs()) expect_same_writes(rig);
+}
+
+TEST(GltfRelease, AGeneratedClipFreesItsRotationOutputsAndWritesTheSame) {
+  TempDir dir;
+  const fs::path clip = dir / "g.glb";
+  const RunResult r = run({(cli_path().parent_path() / "rotclean_gen").string(), "--joints", "12",
+                           "--seconds", "2", "--seed", "4", "-o", clip.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Document kept = load(clip);
+  const Document released = load_releasing(clip);
+  std::size_t output_bytes = 0;
+  for (const RotationChannel& rc : kept.animations[0].rotations)
+    output_bytes += rc.track.values.size() * 16;  // float VEC4 outputs, one view each
+  // Every rotation output goes; what stays is the times, the translation and the mesh.
+  EXPECT_LE(buffer_bytes(released) + output_bytes, buffer_bytes(kept));
+  EXPECT_GT(buffer_bytes(released), 0u);
+  expect_same_writes(clip);
+}
+
+TEST(GltfRelease, SharedAndCopiedDataStaysAndFreedViewsCannotBeRead) {
+  TempDir dir;
+  const fs::path file = save(build(mixed_rig()), dir / "mixed.glb");
+  expect_same_writes(file);
+  expect_same_writes(save(build(mixed_rig()), dir / "mixed.gltf"));
+  const Document kept = load(file);
+  const Document released = load_releasing(file);
+  EXPECT_LT(buffer_bytes(released), buffer_bytes(kept));
+  const json& j = kept.source->json;
+  const json& first = j["animations"][0];
+  auto view_of = [&](int channel, const char* key) {
+    const int s = first["channels"][channel]["sampler"].get<int>();
+    const int acc = first["samplers"][s][key].get<int>();
+    return j["accessors"][acc]["bufferView"].get<int>();
+  };
+  // Channel 0's output (its own view) is gone, and reading it fails loudly; the input it shares
+  // with the translation, and the translation's output, read as before.
+  EXPECT_THROW(detail::view_bytes(released.source->model, view_of(0, "output")),
+               detail::AccessorError);
+  for (auto [channel, key] : {std::pair{0, "input"}, std::pair{3, "output"}}) {
+    const auto a = detail::view_bytes(kept.source->model, view_of(channel, key));
+    const auto b = detail::view_bytes(released.source->model, view_of(channel, key));
+    EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << channel << key;
+  }
+}
+
+TEST(GltfRelease, DataAChannelKeepsVerbatimOrAnUnknownExtensionMayUseStays) {
+  TempDir dir;
+  // A KHR_animation_pointer channel (kept verbatim) on rotation channel 0's own sampler.
+  Built pointer = build(mixed_rig());
+  json& anim = pointer.json["animations"][0];
+  anim["channels"].push_back(
+      {{"sampler", anim["channels"][0]["sampler"]},
+       {"target",
+        {{"path", "pointer"},
+         {"extensions",
+          {{"KHR_animation_pointer",
+            {{"pointer", "/materials/0/pbrMetallicRoughness/baseColorFactor"}}}}}}}});
+  pointer.json["materials"] = {{{"pbrMetallicRoughness", {{"baseColorFactor", {1, 1, 1, 1}}}}}};
+  pointer.json["extensionsUsed"] = {"KHR_animation_pointer"};
+  const fs::path p = save(pointer, dir / "pointer.glb");
+  expect_same_writes(p);
+  const int s = anim["channels"][0]["sampler"].get<int>();
+  const int view =
+      pointer.json["accessors"][anim["samplers"][s]["output"].get<int>()]["bufferView"];
+  EXPECT_NO_THROW(detail::view_bytes(load_releasing(p).source->model, view));
+  // An extension the writer does not know: it keeps every old view, so nothing is freed.
+  Built mystery = build(mixed_rig());
+  mystery.json["extensionsUsed"] = {"VENDOR_mystery"};
+  mystery.json["extensions"]["VENDOR_mystery"] = {{"accessor", 1}};
+  const fs::path m = save(mystery, dir / "mystery.glb");
+  expect_same_writes(m);
+  EXPECT_EQ(buffer_bytes(load_releasing(m)), buffer_bytes(load(m)));
+}
+
+}  // namespace
+}  // namespace rotclean
