@@ -6,6 +6,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <span>
 #include <string>
 #include <tuple>
@@ -89,6 +90,10 @@ struct NewView {
 struct Storage {
   std::size_t meshopt_stride = 0;  // 0: plain
   detail::MeshoptFilter filter = detail::MeshoptFilter::None;
+  // Rotation data (outputs, and times some rotation track has): compressed, it gets streams of
+  // its own, so that a view holds rotation data or other data, never both (a reader counting
+  // rotation bytes by compressed views charges each view whole).
+  bool rotation = false;
 };
 
 struct Builder {
@@ -119,8 +124,12 @@ struct Builder {
   };
   std::map<std::string, std::vector<StoredAccessor>> accessor_by_content;
   std::map<int, int> copied_output;  // old output accessor -> new accessor
-  // (stride, filter, componentType) -> the new compressed view holding such accessors.
-  std::map<std::tuple<std::size_t, int, int>, int> compressed_view;
+  // (stride, filter, componentType, rotation) -> the new compressed view holding such accessors.
+  std::map<std::tuple<std::size_t, int, int, bool>, int> compressed_view;
+  // Fingerprints of the key times of the rotation tracks written (Storage::rotation), made on
+  // first use.
+  std::set<std::string> rotation_times;
+  bool rotation_times_made = false;
 
   [[noreturn]] void internal(const std::string& what) const {
     throw OutputError(out_name + ": cannot write: " + what);
@@ -142,7 +151,11 @@ struct Builder {
   // With WriteOptions::meshopt, animation data of `element_size` bytes per element is stored
   // compressed when the codec can take it (mode ATTRIBUTES needs a stride multiple of 4).
   Storage animation_storage(std::size_t element_size,
-                            detail::MeshoptFilter filter = detail::MeshoptFilter::None) const;
+                            detail::MeshoptFilter filter = detail::MeshoptFilter::None,
+                            bool rotation = false) const;
+
+  // Whether `times` are the key times of a rotation track the document writes.
+  bool rotation_has_times(std::span<const std::uint8_t> times);
 
   // A new tightly packed accessor, shared with any earlier one of identical content. Compressed
   // accessors of one stride and filter share one bufferView (one stream, as gltfpack does): each

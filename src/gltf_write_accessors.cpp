@@ -71,10 +71,34 @@ int Builder::new_view(std::vector<std::uint8_t> bytes, Storage storage) {
   return int(kept_views + new_views.size() - 1);
 }
 
-Storage Builder::animation_storage(std::size_t element_size, detail::MeshoptFilter filter) const {
+Storage Builder::animation_storage(std::size_t element_size, detail::MeshoptFilter filter,
+                                   bool rotation) const {
   if (!options.meshopt || element_size == 0 || element_size % 4 != 0 || element_size > 256)
     return {};
-  return {element_size, filter};
+  return {element_size, filter, rotation};
+}
+
+namespace {
+
+std::string times_key(std::span<const std::uint8_t> bytes) {
+  Fingerprint f;
+  f.add(bytes.data(), bytes.size());
+  return f.bytes() + std::to_string(bytes.size());
+}
+
+}  // namespace
+
+bool Builder::rotation_has_times(std::span<const std::uint8_t> times) {
+  if (!rotation_times_made) {
+    rotation_times_made = true;
+    for (const Animation& anim : doc.animations)
+      for (const RotationChannel& r : anim.rotations)
+        if (!r.remove)
+          rotation_times.insert(
+              times_key({reinterpret_cast<const std::uint8_t*>(r.track.times.data()),
+                         r.track.times.size() * sizeof(float)}));
+  }
+  return rotation_times.count(times_key(times)) > 0;
 }
 
 bool Builder::same_bytes(const StoredAccessor& s, std::span<const std::uint8_t> bytes) const {
@@ -122,8 +146,8 @@ int Builder::add_accessor(json a, std::vector<std::uint8_t> bytes, Storage stora
   StoredAccessor stored{0, -1, 0};
   if (!bytes.empty() && storage.meshopt_stride > 0) {
     // Like data with like (times apart from byte quaternions of the same stride).
-    const auto group =
-        std::make_tuple(storage.meshopt_stride, int(storage.filter), a.value("componentType", 0));
+    const auto group = std::make_tuple(storage.meshopt_stride, int(storage.filter),
+                                       a.value("componentType", 0), storage.rotation);
     auto view = compressed_view.find(group);
     if (view == compressed_view.end())
       view = compressed_view.emplace(group, new_view({}, storage)).first;
@@ -152,7 +176,9 @@ int Builder::add_times(const std::vector<float>& times, const std::string& ctx) 
             {"min", {double(times.front())}},
             {"max", {double(times.back())}}};
   // Times keep every bit: filter NONE (the extension advises against lossy filters on inputs).
-  return add_accessor(std::move(a), std::move(bytes), animation_storage(4));
+  const bool rotation = options.meshopt && rotation_has_times(bytes);
+  return add_accessor(std::move(a), std::move(bytes),
+                      animation_storage(4, detail::MeshoptFilter::None, rotation));
 }
 
 void Builder::check_rotation_keys(const RotationTrack& t, const std::string& ctx) const {
@@ -200,7 +226,7 @@ int Builder::add_filtered_rotation(const RotationChannel& r, json a, const std::
   a["normalized"] = true;
   std::vector<std::uint8_t> bytes(filtered.size() * 2);
   std::memcpy(bytes.data(), filtered.data(), bytes.size());
-  return add_accessor(std::move(a), std::move(bytes), {8, detail::MeshoptFilter::Quaternion});
+  return add_accessor(std::move(a), std::move(bytes), {8, detail::MeshoptFilter::Quaternion, true});
 }
 
 int Builder::add_rotation_output(const RotationChannel& r, const std::string& ctx) {
@@ -228,7 +254,8 @@ int Builder::add_rotation_output(const RotationChannel& r, const std::string& ct
     return add_filtered_rotation(r, std::move(a), ctx);
   std::vector<std::uint8_t> bytes;
   const std::size_t element_size = encode_rotation(c, enc, a, bytes);
-  return add_accessor(std::move(a), std::move(bytes), animation_storage(element_size));
+  return add_accessor(std::move(a), std::move(bytes),
+                      animation_storage(element_size, detail::MeshoptFilter::None, true));
 }
 
 int Builder::copy_output(int old, const std::string& ctx) {

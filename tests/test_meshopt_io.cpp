@@ -21,6 +21,7 @@
 #include "rotclean/gltf_io.hpp"
 #include "rotclean/meshopt_quat.hpp"
 #include "rotclean/quat.hpp"
+#include "source_file.hpp"
 #include "test_util.hpp"
 
 namespace rotclean::test {
@@ -696,6 +697,55 @@ TEST(MeshoptClean, NeverLargerThanAPlainClean) {
       EXPECT_NE(r.err.find("without the QUATERNION filter"), std::string::npos) << r.err;
     }
     EXPECT_EQ(validate(packed).errors, 0) << rig;
+  }
+}
+
+// A reader that counts rotation bytes by compressed views (tools/peers/rotation_data.mjs) charges
+// each view whole: rotation data and other animation data never share one. BrainStem and a
+// generated clip have translations beside their rotations, on the rotations' times and on their
+// own; a budget that collapses the generated clip's rotations to one key each leaves them a
+// 1-key time input beside the translation's 241 keys.
+TEST(MeshoptClean, RotationDataHasCompressedViewsOfItsOwn) {
+  TempDir tmp;
+  const fs::path clip = tmp / "g.glb";
+  ASSERT_EQ(run({(cli_path().parent_path() / "rotclean_gen").string(), "--joints", "8", "--seconds",
+                 "2", "-o", clip.string()})
+                .exit_code,
+            0);
+  const std::string brainstem = "../shared/rigs/BrainStem/BrainStem.glb";
+  std::vector<std::pair<fs::path, std::string>> cases = {
+      {clip, "0.1"}, {clip, "5000"}, {testdata("CesiumMan/CesiumMan.glb"), "0.1"}};
+  if (fs::exists(testdata("").parent_path().parent_path() / brainstem))
+    cases.emplace_back(testdata("").parent_path().parent_path() / brainstem, "300");
+  for (const auto& [in, budget] : cases) {
+    SCOPED_TRACE(in.string() + " at " + budget + " mm");
+    const fs::path out = tmp / "packed.glb";
+    const RunResult r = run_cli(
+        {"clean", in.string(), "-o", out.string(), "--meshopt", "--max-error-mm", budget, "-q"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json j = load(out).source->json;
+    std::set<int> rotation, other;
+    for (const json& anim : j.value("animations", json::array()))
+      for (const json& ch : anim["channels"]) {
+        const json& s = anim["samplers"][ch["sampler"].get<std::size_t>()];
+        const bool rot = ch["target"].value("path", "") == "rotation";
+        for (const char* k : {"input", "output"}) (rot ? rotation : other).insert(s[k].get<int>());
+      }
+    std::map<int, std::set<bool>> kinds;  // compressed view -> holds rotation data, other data
+    bool compressed = false;
+    for (std::size_t a = 0; a < j["accessors"].size(); ++a) {
+      const json& acc = j["accessors"][a];
+      if (!acc.contains("bufferView")) continue;
+      const int v = acc["bufferView"].get<int>();
+      if (!j["bufferViews"][std::size_t(v)].contains("extensions")) continue;
+      compressed = true;
+      if (rotation.count(int(a)))
+        kinds[v].insert(true);
+      else if (other.count(int(a)))
+        kinds[v].insert(false);
+    }
+    EXPECT_TRUE(compressed || r.err.find("--meshopt: ") != std::string::npos);
+    for (const auto& [view, k] : kinds) EXPECT_EQ(k.size(), 1u) << "bufferView " << view;
   }
 }
 
