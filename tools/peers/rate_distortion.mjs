@@ -126,6 +126,15 @@ function pair(ctx, rig, peer) {
   if (row.rotclean_bytes > row.peer_bytes) row.verdict.push('LARGER');
   if (row.rotclean_mm > row.budget_mm) row.verdict.push('OVER');
   if (row.plain_bytes != null && row.rotclean_bytes > row.plain_bytes) row.verdict.push('MESHOPT>PLAIN');
+  if (row.verdict.includes('LARGER') && peer.drops_rest) {
+    // gltfpack deletes tracks that stay at the node's rest rotation; rotclean keeps them unless
+    // asked (--drop-rest), because a player that mixes animations shows the difference. The
+    // like-for-like figure, judged the same way (the verdict stays the default's).
+    const dr = path.join(ctx.work, `${rig.name}.rotclean-drop-rest-vs-${peer.id}.glb`);
+    const d = run(ctx.rotclean, [...args.filter((a) => a !== '--report' && a !== rc + '.json').map((a) => (a === rc ? dr : a)), '--drop-rest']);
+    const dj = d.ok ? judge(rig.input, dr) : { error: 'failed' };
+    if (!dj.error) row.drop_rest = { bytes: bytesOf(dr), mm: dj.mm };
+  }
   row.status = 'ok';
   return row;
 }
@@ -191,10 +200,10 @@ export async function main(argv) {
   const ctx = { rotclean, work, skipped: [], notes: [], usedNames: new Set(), hasSweep: run(rotclean, ['sweep', '--help']).ok };
   const gltfpack = findTool('gltfpack'), gltfTransform = findTool('gltf-transform');
   const peers = [
-    { id: 'gltfpack', label: 'gltfpack', tool: gltfpack, args: (i, out) => ['-i', i, '-o', out], target: 0.5 },
-    { id: 'gltfpack-af0', label: 'gltfpack -af 0', tool: gltfpack, args: (i, out) => ['-i', i, '-o', out, '-af', '0'], target: 0.8 },
+    { id: 'gltfpack', label: 'gltfpack', tool: gltfpack, args: (i, out) => ['-i', i, '-o', out], drops_rest: true, target: 0.5 },
+    { id: 'gltfpack-af0', label: 'gltfpack -af 0', tool: gltfpack, args: (i, out) => ['-i', i, '-o', out, '-af', '0'], drops_rest: true, target: 0.8 },
     { id: 'gltf-transform', label: 'gltf-transform resample', tool: gltfTransform, args: (i, out) => ['resample', i, out], target: 0.5 },
-    { id: 'gltfpack-cc', label: 'gltfpack -cc', tool: gltfpack, args: (i, out) => ['-i', i, '-o', out, '-cc'], meshopt: true, target: 0.8 },
+    { id: 'gltfpack-cc', label: 'gltfpack -cc', tool: gltfpack, args: (i, out) => ['-i', i, '-o', out, '-cc'], meshopt: true, drops_rest: true, target: 0.8 },
   ];
   for (const p of peers) if (!p.tool) ctx.notes.push(`${p.label}: not installed (npm ci --prefix tools/peers), skipped`);
   const results = [];
@@ -239,6 +248,7 @@ function printRow(name, r) {
   if (r.floored) notes.push(`peer error ${mm(r.peer_mm)} mm floored to ${FLOOR_MM} mm`);
   if (r.dropped.length) notes.push(`${r.dropped.length} animated node(s) the peer dropped (not judged)`);
   if (r.plain_bytes != null) notes.push(`plain ${r.plain_bytes} B`);
+  if (r.drop_rest) notes.push(`--drop-rest, as the peer drops rest tracks: ${r.drop_rest.bytes} B, ${mm(r.drop_rest.mm)} mm, ${ratioText(r.drop_rest.bytes / r.peer_bytes)}`);
   console.log(pad(name, 20, false) + pad(r.label, 24, false) + pad(r.peer_bytes, 9) + pad(mm(r.peer_mm), 10) +
     pad(mm(r.budget_mm), 10) + pad(r.rotclean_bytes, 11) + pad(mm(r.rotclean_mm), 9) + pad(mm(r.report_mm), 9) +
     pad(ratioText(r.ratio), 8) + '  ' + (r.verdict.join(' ') || 'ok') + (notes.length ? `  (${notes.join('; ')})` : ''));
@@ -257,6 +267,10 @@ function printSummary(results, peers, ctx) {
   const either = ok.filter((x) => x.verdict.includes('LARGER') || x.verdict.includes('OVER')).length;
   console.log(`\n== summary over ${results.length} rig(s), ${ok.length} pair(s)` +
     ` (${results.flatMap((r) => r.rows).length - ok.length} failed): rotclean LARGER on ${larger}, OVER on ${over}, either on ${either}`);
+  const dr = ok.filter((x) => x.drop_rest);
+  if (dr.length)
+    console.log(`of the LARGER pairs against gltfpack, ${dr.filter((x) => x.drop_rest.bytes <= x.peer_bytes && x.drop_rest.mm <= x.budget_mm).length} of ${dr.length}` +
+      ' are neither larger nor over with --drop-rest (gltfpack deletes tracks at the rest rotation; rotclean keeps them by default)');
   const mo = ok.filter((x) => x.verdict.includes('MESHOPT>PLAIN')).length;
   console.log(`rotclean --meshopt larger than plain at the same budget on ${mo} of ${ok.filter((x) => x.plain_bytes != null).length} -cc pair(s)`);
   for (const p of peers) {
