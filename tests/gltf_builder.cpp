@@ -336,4 +336,61 @@ std::vector<float> flat3(const std::vector<std::array<float, 3>>& v) {
   return out;
 }
 
+ChannelSpec rotation_channel(int node, std::vector<float> times,
+                             std::vector<std::array<float, 4>> keys) {
+  ChannelSpec ch;
+  ch.node = node;
+  ch.times = std::move(times);
+  ch.values = flat(keys);
+  return ch;
+}
+
+Rig every_form(bool strided) {
+  Rig rig = chain(4);
+  rig.nodes[3].morph_targets = 2;
+  rig.nodes[3].joint = false;
+  const std::vector<float> t = {0, 0.25f, 0.5f, 1};
+  const std::vector<std::array<float, 4>> k = {rot_xyzw({0, 0, 1}, 0), rot_xyzw({0, 0, 1}, 100),
+                                               rot_xyzw({1, 0, 1}, -170), rot_xyzw({0, 1, 0}, 30)};
+  ChannelSpec a = rotation_channel(0, t, k);
+  ChannelSpec b = rotation_channel(1, {}, k);
+  b.shared_input = 0;
+  b.output.component_type = kShortNormalized;
+  b.output.sparse = true;
+  ChannelSpec c = rotation_channel(2, {0.1f, 0.7f}, {k[1], k[2]});
+  c.output.component_type = kByteNormalized;
+  ChannelSpec cubic;
+  cubic.node = 1;
+  cubic.interpolation = "CUBICSPLINE";
+  cubic.times = {0, 2};
+  cubic.values = {0, 0, 0, 0, 0, 0, 0, 1, 0.5f, 0, 0, 0, -0.5f, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0};
+  ChannelSpec tr;
+  tr.node = 2;
+  tr.path = "translation";
+  tr.times = {};
+  tr.shared_input = 0;
+  tr.values = flat3({{0, 0, 0}, {0.1f, 0, 0}, {0.2f, 0.3f, 0}, {0, 0, 1}});
+  tr.output.sparse = true;
+  ChannelSpec sc;
+  sc.node = 2;
+  sc.path = "scale";
+  sc.interpolation = "STEP";
+  sc.times = {0.5f, 1.5f};
+  sc.values = flat3({{1, 1, 1}, {2, 2, 2}});
+  ChannelSpec w;
+  w.node = 3;
+  w.path = "weights";
+  w.times = {0, 1, 2};
+  w.values = {0, 0, 1, 0, 0.5f, 0.5f};
+  w.output.component_type = kUByteNormalized;
+  if (strided) {
+    a.output.stride = 20;
+    a.input.stride = 8;
+    tr.output.stride = 16;
+    tr.output.byte_offset = 4;
+  }
+  rig.animations = {{"first", {a, b, c, tr, w}}, {"second", {cubic, sc}}};
+  return rig;
+}
+
 }  // namespace rotclean::test

@@ -96,6 +96,17 @@ std::vector<std::uint8_t> to_glb(const Built& b);
 // A rig of `n` nodes in a chain (node i's parent is i - 1), each 0.1 along +y from its parent.
 Rig chain(int n);
 
+// A LINEAR rotation channel on `node` with these times and keys (x, y, z, w).
+ChannelSpec rotation_channel(int node, std::vector<float> times,
+                             std::vector<std::array<float, 4>> keys);
+
+// A chain of 4 whose animations use every accessor form: animation 0 has float (channel 0),
+// sparse short (1, sharing 0's input) and byte (2) rotations, a sparse translation on 0's input
+// (3) and byte morph weights (4); animation 1 a CUBICSPLINE rotation and a STEP scale. `strided`
+// gives channel 0's accessors and the translation's output a byteStride (and that output a
+// byteOffset).
+Rig every_form(bool strided);
+
 // Rotation of `degrees` about `axis` (need not be unit), as x, y, z, w.
 std::array<float, 4> rot_xyzw(std::array<float, 3> axis, float degrees);
 

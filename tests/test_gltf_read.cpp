@@ -124,15 +124,6 @@ TEST(AccessorDecode, AbsurdCountIsRefusedBeforeAllocating) {
 
 // ---- loading synthetic files ----------------------------------------------------------------
 
-ChannelSpec rotation_channel(int node, std::vector<float> times,
-                             std::vector<std::array<float, 4>> keys) {
-  ChannelSpec ch;
-  ch.node = node;
-  ch.times = std::move(times);
-  ch.values = flat(keys);
-  return ch;
-}
-
 Rig one_channel_rig(const ChannelSpec& ch) {
   Rig rig = chain(3);
   rig.animations = {{"anim", {ch}}};

@@ -45,51 +45,6 @@ void expect_same_writes(const fs::path& file) {
   EXPECT_EQ(write_glb_to_memory(kept), write_glb_to_memory(released));
 }
 
-// Rotations in float (strided), shorts (sparse) and bytes, one input shared with a
-// translation (which the writer copies), a scale, morph weights and a second animation.
-Rig mixed_rig() {
-  Rig rig = chain(4);
-  rig.nodes[3].morph_targets = 2;
-  rig.nodes[3].joint = false;
-  const std::vector<float> t = {0, 0.25f, 0.5f, 1};
-  const std::vector<std::array<float, 4>> k = {rot_xyzw({0, 0, 1}, 0), rot_xyzw({0, 0, 1}, 100),
-                                               rot_xyzw({1, 0, 1}, -170), rot_xyzw({0, 1, 0}, 30)};
-  auto rotation = [](int node, std::vector<float> times, std::vector<std::array<float, 4>> keys) {
-    ChannelSpec ch;
-    ch.node = node;
-    ch.times = std::move(times);
-    ch.values = flat(keys);
-    return ch;
-  };
-  ChannelSpec a = rotation(0, t, k);
-  a.output.stride = 20;
-  ChannelSpec b = rotation(1, {}, k);
-  b.shared_input = 0;
-  b.output.component_type = kShortNormalized;
-  b.output.sparse = true;
-  ChannelSpec c = rotation(2, {0.1f, 0.7f}, {k[1], k[2]});
-  c.output.component_type = kByteNormalized;
-  ChannelSpec tr;
-  tr.node = 2;
-  tr.path = "translation";
-  tr.shared_input = 0;
-  tr.values = flat3({{0, 0, 0}, {0.1f, 0, 0}, {0.2f, 0.3f, 0}, {0, 0, 1}});
-  ChannelSpec sc;
-  sc.node = 2;
-  sc.path = "scale";
-  sc.interpolation = "STEP";
-  sc.times = {0.5f, 1.5f};
-  sc.values = flat3({{1, 1, 1}, {2, 2, 2}});
-  ChannelSpec w;
-  w.node = 3;
-  w.path = "weights";
-  w.times = {0, 1, 2};
-  w.values = {0, 0, 1, 0, 0.5f, 0.5f};
-  ChannelSpec second = rotation(3, {0, 2}, {k[0], k[3]});
-  rig.animations = {{"first", {a, b, c, tr, w}}, {"second", {second, sc}}};
-  return rig;
-}
-
 TEST(GltfRelease, EveryTestdataRigWritesTheSame) {
   for (const fs::path& rig : testdata_rigs()) expect_same_writes(rig);
 }
@@ -113,9 +68,9 @@ TEST(GltfRelease, AGeneratedClipFreesItsRotationOutputsAndWritesTheSame) {
 
 TEST(GltfRelease, SharedAndCopiedDataStaysAndFreedViewsCannotBeRead) {
   TempDir dir;
-  const fs::path file = save(build(mixed_rig()), dir / "mixed.glb");
+  const fs::path file = save(build(every_form(true)), dir / "strided.glb");
   expect_same_writes(file);
-  expect_same_writes(save(build(mixed_rig()), dir / "mixed.gltf"));
+  expect_same_writes(save(build(every_form(false)), dir / "plain.gltf"));
   const Document kept = load(file);
   const Document released = load_releasing(file);
   EXPECT_LT(buffer_bytes(released), buffer_bytes(kept));
@@ -140,7 +95,7 @@ TEST(GltfRelease, SharedAndCopiedDataStaysAndFreedViewsCannotBeRead) {
 TEST(GltfRelease, DataAChannelKeepsVerbatimOrAnUnknownExtensionMayUseStays) {
   TempDir dir;
   // A KHR_animation_pointer channel (kept verbatim) on rotation channel 0's own sampler.
-  Built pointer = build(mixed_rig());
+  Built pointer = build(every_form(true));
   json& anim = pointer.json["animations"][0];
   anim["channels"].push_back(
       {{"sampler", anim["channels"][0]["sampler"]},
@@ -158,7 +113,7 @@ TEST(GltfRelease, DataAChannelKeepsVerbatimOrAnUnknownExtensionMayUseStays) {
       pointer.json["accessors"][anim["samplers"][s]["output"].get<int>()]["bufferView"];
   EXPECT_NO_THROW(detail::view_bytes(load_releasing(p).source->model, view));
   // An extension the writer does not know: it keeps every old view, so nothing is freed.
-  Built mystery = build(mixed_rig());
+  Built mystery = build(every_form(true));
   mystery.json["extensionsUsed"] = {"VENDOR_mystery"};
   mystery.json["extensions"]["VENDOR_mystery"] = {{"accessor", 1}};
   const fs::path m = save(mystery, dir / "mystery.glb");

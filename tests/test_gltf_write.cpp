@@ -121,64 +121,6 @@ void expect_no_new_errors(const ValidatorResult& in, const ValidatorResult& out)
     EXPECT_TRUE(ci.contains(code)) << "new validator error " << code << ": " << out.raw;
 }
 
-ChannelSpec rotation(int node, std::vector<float> times, std::vector<std::array<float, 4>> keys) {
-  ChannelSpec ch;
-  ch.node = node;
-  ch.times = std::move(times);
-  ch.values = flat(keys);
-  return ch;
-}
-
-// A rig that uses every accessor form: float / short / byte rotations, sparse outputs,
-// CUBICSPLINE, a shared input, translation, scale and morph weights.
-Rig every_form(bool strided) {
-  Rig rig = chain(4);
-  rig.nodes[3].morph_targets = 2;
-  rig.nodes[3].joint = false;
-  const std::vector<float> t = {0, 0.25f, 0.5f, 1};
-  const std::vector<std::array<float, 4>> k = {rot_xyzw({0, 0, 1}, 0), rot_xyzw({0, 0, 1}, 100),
-                                               rot_xyzw({1, 0, 1}, -170), rot_xyzw({0, 1, 0}, 30)};
-  ChannelSpec a = rotation(0, t, k);
-  ChannelSpec b = rotation(1, {}, k);
-  b.shared_input = 0;
-  b.output.component_type = kShortNormalized;
-  b.output.sparse = true;
-  ChannelSpec c = rotation(2, {0.1f, 0.7f}, {k[1], k[2]});
-  c.output.component_type = kByteNormalized;
-  ChannelSpec cubic;
-  cubic.node = 1;
-  cubic.interpolation = "CUBICSPLINE";
-  cubic.times = {0, 2};
-  cubic.values = {0, 0, 0, 0, 0, 0, 0, 1, 0.5f, 0, 0, 0, -0.5f, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0};
-  ChannelSpec tr;
-  tr.node = 2;
-  tr.path = "translation";
-  tr.times = {};
-  tr.shared_input = 0;
-  tr.values = flat3({{0, 0, 0}, {0.1f, 0, 0}, {0.2f, 0.3f, 0}, {0, 0, 1}});
-  tr.output.sparse = true;
-  ChannelSpec sc;
-  sc.node = 2;
-  sc.path = "scale";
-  sc.interpolation = "STEP";
-  sc.times = {0.5f, 1.5f};
-  sc.values = flat3({{1, 1, 1}, {2, 2, 2}});
-  ChannelSpec w;
-  w.node = 3;
-  w.path = "weights";
-  w.times = {0, 1, 2};
-  w.values = {0, 0, 1, 0, 0.5f, 0.5f};
-  w.output.component_type = kUByteNormalized;
-  if (strided) {
-    a.output.stride = 20;
-    a.input.stride = 8;
-    tr.output.stride = 16;
-    tr.output.byte_offset = 4;
-  }
-  rig.animations = {{"first", {a, b, c, tr, w}}, {"second", {cubic, sc}}};
-  return rig;
-}
-
 TEST(GltfWrite, RoundTripKeepsEveryFormExactly) {
   TempDir dir;
   for (bool strided : {false, true}) {
@@ -439,9 +381,9 @@ TEST(GltfWrite, SkippedChannelsAreKeptWithTheirData) {
 TEST(GltfWrite, RepairedInputsAreWrittenCorrectly) {
   TempDir dir;
   Rig rig = chain(2);
-  ChannelSpec r = rotation(1, {0, 1, 1, 2},
-                           {rot_xyzw({0, 0, 1}, 0), rot_xyzw({0, 0, 1}, 10),
-                            rot_xyzw({0, 0, 1}, 80), rot_xyzw({0, 0, 1}, 90)});
+  ChannelSpec r = rotation_channel(1, {0, 1, 1, 2},
+                                   {rot_xyzw({0, 0, 1}, 0), rot_xyzw({0, 0, 1}, 10),
+                                    rot_xyzw({0, 0, 1}, 80), rot_xyzw({0, 0, 1}, 90)});
   r.input.min_max = false;
   r.input.stride = 8;
   ChannelSpec t;
