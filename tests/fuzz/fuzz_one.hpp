@@ -52,7 +52,9 @@ inline Result run_one(const std::uint8_t* data, std::size_t size,
   const bool resample = (size % 2) == 1;
   std::string stage = "load";
   try {
-    Document doc = load_from_memory(bytes, name, base_dir);
+    LoadOptions as_clean;  // as clean_file loads: the rotation bytes go once decoded
+    as_clean.keep_rotation_bytes = false;
+    Document doc = load_from_memory(bytes, name, base_dir, as_clean);
     CleanOptions options;
     if (resample && resampling_is_fair(doc, 30.0)) options.rate_hz = 30.0;
     // Compression (the default) on half the inputs; the other half only cleans, which keeps the
