@@ -126,10 +126,9 @@ struct Builder {
   std::map<int, int> copied_output;  // old output accessor -> new accessor
   // (stride, filter, componentType, rotation) -> the new compressed view holding such accessors.
   std::map<std::tuple<std::size_t, int, int, bool>, int> compressed_view;
-  // Fingerprints of the key times of the rotation tracks written (Storage::rotation), made on
-  // first use.
+  // With WriteOptions::meshopt, the keys (bytes_key) of the key times of the rotation tracks
+  // written: such times are rotation data (Storage::rotation).
   std::set<std::string> rotation_times;
-  bool rotation_times_made = false;
 
   [[noreturn]] void internal(const std::string& what) const {
     throw OutputError(out_name + ": cannot write: " + what);
@@ -154,8 +153,8 @@ struct Builder {
                             detail::MeshoptFilter filter = detail::MeshoptFilter::None,
                             bool rotation = false) const;
 
-  // Whether `times` are the key times of a rotation track the document writes.
-  bool rotation_has_times(std::span<const std::uint8_t> times);
+  // Fills rotation_times.
+  void find_rotation_times();
 
   // A new tightly packed accessor, shared with any earlier one of identical content. Compressed
   // accessors of one stride and filter share one bufferView (one stream, as gltfpack does): each

@@ -33,6 +33,13 @@ std::size_t array_size(const json& j, const char* key) {
   return a && a->is_array() ? a->size() : 0;
 }
 
+// Marks entry v of `set` when v is an index into it.
+void mark(std::vector<char>& set, const json* v) {
+  if (!v || !v->is_number_integer()) return;
+  const long long i = v->get<long long>();
+  if (i >= 0 && std::size_t(i) < set.size()) set[std::size_t(i)] = 1;
+}
+
 // Whether channel c of animation a is a rotation the writer writes from the document's track.
 bool written_from_track(const Document& doc, const SourceFile& src, std::size_t a, std::size_t c) {
   if (a >= doc.animations.size()) return false;
@@ -48,11 +55,6 @@ bool written_from_track(const Document& doc, const SourceFile& src, std::size_t 
 std::vector<char> rewritten_accessors(const Document& doc, const SourceFile& src, json& j) {
   const std::size_t count = array_size(j, "accessors");
   std::vector<char> candidate(count, 0), needed(count, 0);
-  auto mark = [&](std::vector<char>& set, const json* v) {
-    if (!v || !v->is_number_integer()) return;
-    const long long i = v->get<long long>();
-    if (i >= 0 && std::size_t(i) < count) set[std::size_t(i)] = 1;
-  };
   detail::for_each_accessor_ref(j, [&](json& v) { mark(needed, &v); });
   if (const json* anims = find_path(j, {"animations"}); anims && anims->is_array())
     for (std::size_t a = 0; a < anims->size(); ++a) {
@@ -75,23 +77,19 @@ std::vector<char> rewritten_accessors(const Document& doc, const SourceFile& src
 std::vector<char> released_views(json& j, const std::vector<char>& rewritten) {
   const std::size_t count = array_size(j, "bufferViews");
   std::vector<char> release(count, 0), keep(count, 0);
-  auto mark = [&](std::vector<char>& set, json& v) {
-    const long long i = v.get<long long>();
-    if (i >= 0 && std::size_t(i) < count) set[std::size_t(i)] = 1;
-  };
-  detail::for_each_view_ref_outside_accessors(j, [&](json& v) { mark(keep, v); });
+  detail::for_each_view_ref_outside_accessors(j, [&](json& v) { mark(keep, &v); });
   if (json* accessors = find_path(j, {"accessors"}); accessors && accessors->is_array())
     for (std::size_t i = 0; i < accessors->size(); ++i)
       detail::for_each_view_ref_of_accessor((*accessors)[i], [&](json& v) {
-        mark(i < rewritten.size() && rewritten[i] ? release : keep, v);
+        mark(i < rewritten.size() && rewritten[i] ? release : keep, &v);
       });
   for (std::size_t v = 0; v < count; ++v) release[v] = release[v] && !keep[v];
   return release;
 }
 
 // Buffer b packed again with only the bytes of views it keeps; each run of kept bytes keeps its
-// offset modulo 16, so every accessor stays aligned as before. Returns the bytes freed.
-std::size_t repack(tinygltf::Model& model, int b, const std::vector<char>& release) {
+// offset modulo 16, so every accessor stays aligned as before.
+void repack(tinygltf::Model& model, int b, const std::vector<char>& release) {
   std::vector<unsigned char>& data = model.buffers[std::size_t(b)].data;
   std::vector<Interval> kept;
   bool any = false;
@@ -105,7 +103,7 @@ std::size_t repack(tinygltf::Model& model, int b, const std::vector<char>& relea
     const std::size_t lo = std::min(view.byteOffset, data.size());
     kept.push_back({lo, lo + std::min(view.byteLength, data.size() - lo)});
   }
-  if (!any) return 0;
+  if (!any) return;
   std::sort(kept.begin(), kept.end(),
             [](const Interval& x, const Interval& y) { return x.lo < y.lo; });
   std::vector<Interval> runs;
@@ -135,28 +133,23 @@ std::size_t repack(tinygltf::Model& model, int b, const std::vector<char>& relea
     const std::size_t k = std::size_t(run - runs.begin()) - 1;  // the run that holds lo
     view.byteOffset = start[k] + (lo - runs[k].lo);
   }
-  const std::size_t freed = data.size() - packed.size();
   packed.shrink_to_fit();
   data.swap(packed);
-  return freed;
 }
 
 }  // namespace
 
-std::size_t detail::release_rewritten_rotation_data(const Document& doc, SourceFile& src) {
-  if (src.released || detail::writer_keeps_old_data(src.json)) return 0;
+void detail::release_rewritten_rotation_data(const Document& doc, SourceFile& src) {
+  if (detail::writer_keeps_old_data(src.json)) return;
   json j = src.json;  // the reference walkers take a mutable JSON
   if (const json* views = find_path(j, {"bufferViews"}); views && views->is_array())
     for (const json& v : *views)
-      if (detail::meshopt_extension(v)) return 0;
-  if (src.model.bufferViews.size() != array_size(j, "bufferViews")) return 0;
+      if (detail::meshopt_extension(v)) return;
+  if (src.model.bufferViews.size() != array_size(j, "bufferViews")) return;
   const std::vector<char> release = released_views(j, rewritten_accessors(doc, src, j));
-  std::size_t freed = 0;
   for (std::size_t b = 0; b < src.model.buffers.size(); ++b)
     if (b >= src.placeholder_buffers.size() || !src.placeholder_buffers[b])
-      freed += repack(src.model, int(b), release);
-  src.released = true;
-  return freed;
+      repack(src.model, int(b), release);
 }
 
 }  // namespace rotclean

@@ -269,6 +269,7 @@ void Builder::renumber() {
 Plan Builder::run() {
   plan.j = src.json;
   decide_mode();
+  if (options.meshopt) find_rotation_times();
   mark();
   rebuild_animations();
   renumber();

@@ -80,7 +80,8 @@ Storage Builder::animation_storage(std::size_t element_size, detail::MeshoptFilt
 
 namespace {
 
-std::string times_key(std::span<const std::uint8_t> bytes) {
+// A map key for some bytes: their fingerprint and length.
+std::string bytes_key(std::span<const std::uint8_t> bytes) {
   Fingerprint f;
   f.add(bytes.data(), bytes.size());
   return f.bytes() + std::to_string(bytes.size());
@@ -88,17 +89,13 @@ std::string times_key(std::span<const std::uint8_t> bytes) {
 
 }  // namespace
 
-bool Builder::rotation_has_times(std::span<const std::uint8_t> times) {
-  if (!rotation_times_made) {
-    rotation_times_made = true;
-    for (const Animation& anim : doc.animations)
-      for (const RotationChannel& r : anim.rotations)
-        if (!r.remove)
-          rotation_times.insert(
-              times_key({reinterpret_cast<const std::uint8_t*>(r.track.times.data()),
-                         r.track.times.size() * sizeof(float)}));
-  }
-  return rotation_times.count(times_key(times)) > 0;
+void Builder::find_rotation_times() {
+  for (const Animation& anim : doc.animations)
+    for (const RotationChannel& r : anim.rotations)
+      if (!r.remove)
+        rotation_times.insert(
+            bytes_key({reinterpret_cast<const std::uint8_t*>(r.track.times.data()),
+                       r.track.times.size() * sizeof(float)}));
 }
 
 bool Builder::same_bytes(const StoredAccessor& s, std::span<const std::uint8_t> bytes) const {
@@ -112,9 +109,7 @@ std::vector<Builder::StoredAccessor>& Builder::same_content(const json& a, Stora
                                                             std::span<const std::uint8_t> bytes) {
   std::string key = a.dump();
   key += '/' + std::to_string(storage.meshopt_stride) + detail::to_string(storage.filter) + '/';
-  Fingerprint f;
-  f.add(bytes.data(), bytes.size());
-  key += f.bytes() + std::to_string(bytes.size());
+  key += bytes_key(bytes);
   return accessor_by_content[key];
 }
 
@@ -176,7 +171,7 @@ int Builder::add_times(const std::vector<float>& times, const std::string& ctx) 
             {"min", {double(times.front())}},
             {"max", {double(times.back())}}};
   // Times keep every bit: filter NONE (the extension advises against lossy filters on inputs).
-  const bool rotation = options.meshopt && rotation_has_times(bytes);
+  const bool rotation = rotation_times.count(bytes_key(bytes)) > 0;
   return add_accessor(std::move(a), std::move(bytes),
                       animation_storage(4, detail::MeshoptFilter::None, rotation));
 }

@@ -31,9 +31,6 @@ struct SourceFile {
   // empty for rotation samplers (written from their tracks) and for samplers that only skipped
   // channels use.
   std::vector<std::vector<std::vector<float>>> sampler_times;
-  // release_rewritten_rotation_data ran: the bufferViews only rewritten rotation samplers read
-  // point at no buffer (buffer -1), and the others' byteOffsets are into the packed buffers.
-  bool released = false;
 };
 
 }  // namespace rotclean

@@ -712,11 +712,11 @@ TEST(MeshoptClean, RotationDataHasCompressedViewsOfItsOwn) {
                  "2", "-o", clip.string()})
                 .exit_code,
             0);
-  const std::string brainstem = "../shared/rigs/BrainStem/BrainStem.glb";
+  const fs::path brainstem =
+      testdata("").parent_path().parent_path() / "../shared/rigs/BrainStem/BrainStem.glb";
   std::vector<std::pair<fs::path, std::string>> cases = {
       {clip, "0.1"}, {clip, "5000"}, {testdata("CesiumMan/CesiumMan.glb"), "0.1"}};
-  if (fs::exists(testdata("").parent_path().parent_path() / brainstem))
-    cases.emplace_back(testdata("").parent_path().parent_path() / brainstem, "300");
+  if (fs::exists(brainstem)) cases.emplace_back(brainstem, "300");
   for (const auto& [in, budget] : cases) {
     SCOPED_TRACE(in.string() + " at " + budget + " mm");
     const fs::path out = tmp / "packed.glb";
