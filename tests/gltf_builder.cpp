@@ -393,4 +393,16 @@ Rig every_form(bool strided) {
   return rig;
 }
 
+void add_colour_pointer_channel(Built& b, std::size_t animation, std::size_t sampler) {
+  b.json["animations"][animation]["channels"].push_back(
+      {{"sampler", sampler},
+       {"target",
+        {{"path", "pointer"},
+         {"extensions",
+          {{"KHR_animation_pointer",
+            {{"pointer", "/materials/0/pbrMetallicRoughness/baseColorFactor"}}}}}}}});
+  b.json["materials"] = {{{"pbrMetallicRoughness", {{"baseColorFactor", {1, 1, 1, 1}}}}}};
+  b.json["extensionsUsed"] = {"KHR_animation_pointer"};
+}
+
 }  // namespace rotclean::test

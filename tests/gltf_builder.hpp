@@ -88,6 +88,11 @@ struct Built {
 
 Built build(const Rig& rig);
 
+// Adds to animation `animation` a KHR_animation_pointer channel on sampler `sampler` that
+// animates material 0's baseColorFactor (not a node's rotation: the loader skips it and the
+// writer keeps it verbatim), with that material and the extension declared.
+void add_colour_pointer_channel(Built& b, std::size_t animation, std::size_t sampler);
+
 // Writes `b` to `file` by its extension: .glb (BIN chunk), .gltf (external <stem>.bin beside it,
 // or a data: URI buffer when embed is true). Returns `file`.
 std::filesystem::path save(const Built& b, const std::filesystem::path& file, bool embed = false);

@@ -97,15 +97,7 @@ TEST(GltfRelease, DataAChannelKeepsVerbatimOrAnUnknownExtensionMayUseStays) {
   // A KHR_animation_pointer channel (kept verbatim) on rotation channel 0's own sampler.
   Built pointer = build(every_form(true));
   json& anim = pointer.json["animations"][0];
-  anim["channels"].push_back(
-      {{"sampler", anim["channels"][0]["sampler"]},
-       {"target",
-        {{"path", "pointer"},
-         {"extensions",
-          {{"KHR_animation_pointer",
-            {{"pointer", "/materials/0/pbrMetallicRoughness/baseColorFactor"}}}}}}}});
-  pointer.json["materials"] = {{{"pbrMetallicRoughness", {{"baseColorFactor", {1, 1, 1, 1}}}}}};
-  pointer.json["extensionsUsed"] = {"KHR_animation_pointer"};
+  add_colour_pointer_channel(pointer, 0, anim["channels"][0]["sampler"].get<std::size_t>());
   const fs::path p = save(pointer, dir / "pointer.glb");
   expect_same_writes(p);
   const int s = anim["channels"][0]["sampler"].get<int>();

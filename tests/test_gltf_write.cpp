@@ -355,15 +355,7 @@ TEST(GltfWrite, SkippedChannelsAreKeptWithTheirData) {
   json& anim = b.json["animations"][0];
   json sampler = anim["samplers"][2];
   anim["samplers"].push_back(sampler);
-  anim["channels"].push_back(
-      {{"sampler", anim["samplers"].size() - 1},
-       {"target",
-        {{"path", "pointer"},
-         {"extensions",
-          {{"KHR_animation_pointer",
-            {{"pointer", "/materials/0/pbrMetallicRoughness/baseColorFactor"}}}}}}}});
-  b.json["materials"] = {{{"pbrMetallicRoughness", {{"baseColorFactor", {1, 1, 1, 1}}}}}};
-  b.json["extensionsUsed"] = {"KHR_animation_pointer"};
+  add_colour_pointer_channel(b, 0, anim["samplers"].size() - 1);
   Document doc = load(save(b, dir / "in.glb"));
   ASSERT_EQ(doc.animations[0].channels.size(), 5u);  // the pointer channel is not ours
   write(doc, dir / "out.glb");
