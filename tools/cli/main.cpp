@@ -8,10 +8,12 @@
 #include <string>
 
 #include "commands.hpp"
+#include "heap_tuning.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/version.hpp"
 
 int main(int argc, char** argv) {
+  rotclean::cli::tune_heap();
   CLI::App app{
       "rotclean cleans the rotation tracks of glTF 2.0 animations: exact normalization, sign\n"
       "continuity, resampling, and an object-space error report.",
