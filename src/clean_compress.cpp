@@ -44,6 +44,10 @@ constexpr int kTightenRounds = 4;
 constexpr int kLoosenRounds = 2;
 constexpr std::size_t kPromotions = 4;
 constexpr double kMinTakerGain = 2.5;  // weighted over equal split tolerance, for some taker
+// A tolerance set whose full pose went this far over some bound (measured / bound) stands for
+// every looser set in loosening (Pass::over). Only far: near the bound a looser set's other
+// path can land under it (Fox's Survey, --player both, went over at 0.98 and a looser set held).
+constexpr double kFarOver = 1.25;
 constexpr std::size_t kCurveCacheBytes = std::size_t{64} << 20;
 // The metric the budget mark was measured with: 2 plays decoded keys as three.js does (length
 // errors count). Files marked under an older metric are compressed again, not kept.
@@ -91,13 +95,34 @@ std::size_t stored_bytes(const std::vector<Candidate>& cands) {
   return bytes;
 }
 
+namespace {
+
+std::vector<double> angles(std::span<const NodeTolerance> tols) {
+  std::vector<double> a;
+  a.reserve(tols.size());
+  for (const NodeTolerance& t : tols) a.push_back(t.angle_rad);
+  return a;
+}
+
+}  // namespace
+
+bool looser_than_over(const BudgetOptions& bo, std::span<const NodeTolerance> tols,
+                      const std::vector<std::vector<double>>& over) {
+  return std::any_of(over.begin(), over.end(), [&](const std::vector<double>& o) {
+    for (std::size_t v = 0; v < tols.size() && v < bo.animated.size(); ++v)
+      if (bo.animated[v] && (v >= o.size() || tols[v].angle_rad < o[v])) return false;
+    return true;
+  });
+}
+
 // Per-node loosening after the common scale: that scale stops at the first node to reach its
 // bound, but a node whose whole subtree still has slack can take more. Each round scales an
 // animated node's chord by (its subtree's smallest bound / measured ratio)^p, evaluates the full
 // pose, and keeps the result only when every node stays within kTarget of its bound.
 void loosen(const Skeleton& skeleton, const BudgetOptions& bo, const std::vector<double>& bound,
             const Compressor& comp, std::vector<double> mm, std::vector<NodeTolerance>& tols,
-            std::vector<Candidate>& cands, int& evaluations) {
+            std::vector<Candidate>& cands, int& evaluations,
+            std::vector<std::vector<double>>& over) {
   const std::size_t n = skeleton.parent.size();
   double power = 0.75;
   for (int round = 0; round < kLoosenRounds; ++round) {
@@ -120,6 +145,10 @@ void loosen(const Skeleton& skeleton, const BudgetOptions& bo, const std::vector
       changed = true;
     }
     if (!changed) return;
+    if (looser_than_over(bo, next, over)) {
+      power *= 0.5;  // as if it had gone over: try a smaller step
+      continue;
+    }
     std::vector<Candidate> c = comp.run(next);
     // Bytes only fall as tolerances grow: a looser set that stores no less has nothing to buy,
     // and a smaller step from the same point would not either.
@@ -127,6 +156,7 @@ void loosen(const Skeleton& skeleton, const BudgetOptions& bo, const std::vector
     std::vector<double> m = object_mm(comp.measure(c, 0.0));
     ++evaluations;
     if (!within(m, bound, kTarget)) {
+      if (worst_ratio(m, bound) >= kFarOver) over.push_back(angles(next));
       power *= 0.5;  // too far: try a smaller step from the same point
       continue;
     }
@@ -145,6 +175,7 @@ Pass refine_pass(const Skeleton& skeleton, const BudgetOptions& bo,
   // The refinement's last passing evaluation is the one it keeps: remember its tracks.
   std::vector<Candidate> kept;
   std::vector<double> kept_tols;
+  std::vector<std::vector<double>> over;
   // Stored bytes of the last evaluation that passed and of the last that failed: the bytes of
   // any scale between them lie between those (bytes only fall as tolerances grow).
   std::size_t pass_bytes = 0, fail_bytes = 0;
@@ -155,8 +186,9 @@ Pass refine_pass(const Skeleton& skeleton, const BudgetOptions& bo,
     (holds ? pass_bytes : fail_bytes) = stored_bytes(c);
     if (holds) {
       kept = std::move(c);
-      kept_tols.clear();
-      for (const NodeTolerance& t : tols) kept_tols.push_back(t.angle_rad);
+      kept_tols = angles(tols);
+    } else if (worst_ratio(mm, bound) >= kFarOver) {
+      over.push_back(angles(tols));
     }
     return mm;
   };
@@ -175,8 +207,10 @@ Pass refine_pass(const Skeleton& skeleton, const BudgetOptions& bo,
   for (std::size_t v = 0; same && v < pass.tols.size(); ++v)
     same = kept_tols[v] == pass.tols[v].angle_rad;
   pass.cands = same ? std::move(kept) : comp.run(pass.tols);
+  pass.over = std::move(over);
   if (!refined.measured_mm.empty())
-    loosen(skeleton, bo, bound, comp, refined.measured_mm, pass.tols, pass.cands, pass.evaluations);
+    loosen(skeleton, bo, bound, comp, refined.measured_mm, pass.tols, pass.cands, pass.evaluations,
+           pass.over);
   return pass;
 }
 

@@ -141,7 +141,8 @@ int rescue_floats(const Skeleton& skeleton, const BudgetOptions& bo,
         pass.cands = std::move(trial);
         for (const Rescue* r : set) done.insert(r->track);
         if (holds)
-          loosen(skeleton, bo, bound, comp, std::move(mm), pass.tols, pass.cands, evaluations);
+          loosen(skeleton, bo, bound, comp, std::move(mm), pass.tols, pass.cands, evaluations,
+                 pass.over);
         break;
       }
       // Tightening that changed no track's storage (tracks at their encoding's floor, which only

@@ -4,6 +4,7 @@
 // Pass and measure through a Compressor (clean_tracks.hpp).
 #pragma once
 #include <cstddef>
+#include <span>
 #include <vector>
 
 #include "clean_tracks.hpp"
@@ -23,6 +24,10 @@ struct Pass {
   std::vector<NodeTolerance> tols;
   double scale = 1.0;
   int evaluations = 0;
+  // Per-node angles of tolerance sets whose full pose went far over some bound. A set at least
+  // as loose at every animated node is taken to go over too (the refinement's bisection assumes
+  // as much: error grows with tolerance), so loosening does not try it.
+  std::vector<std::vector<double>> over;
 };
 
 // Each node's largest object-space error in mm.
@@ -36,11 +41,17 @@ bool within(const std::vector<double>& measured, const std::vector<double>& boun
 // distinct time input once (meshopt's compression aside).
 std::size_t stored_bytes(const std::vector<Candidate>& cands);
 
+// Whether `tols` is at least as loose as one of the sets in `over` at every animated node.
+bool looser_than_over(const BudgetOptions& bo, std::span<const NodeTolerance> tols,
+                      const std::vector<std::vector<double>>& over);
+
 // Per-node loosening of `tols` where a subtree has slack (see clean_compress.cpp); `mm` is the
-// evaluation of `cands`.
+// evaluation of `cands`. Sets looser than one in `over` are not tried; those that go over join
+// it.
 void loosen(const Skeleton& skeleton, const BudgetOptions& bo, const std::vector<double>& bound,
             const Compressor& comp, std::vector<double> mm, std::vector<NodeTolerance>& tols,
-            std::vector<Candidate>& cands, int& evaluations);
+            std::vector<Candidate>& cands, int& evaluations,
+            std::vector<std::vector<double>>& over);
 
 // Float tracks just under the integer step given their rescue tolerance, the chains that go
 // over tightened to pay for it (before the final check). Returns the evaluations made.

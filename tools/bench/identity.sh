@@ -12,6 +12,8 @@
 #
 # Inputs: every testdata rig with a rotation channel, ../shared/rigs/BrainStem/BrainStem.glb and
 # ../shared/mocap/pirouette.glb when present, and any EXTRA_INPUT (a rotclean_gen clip, say).
+# IDENTITY_IGNORE="key1 key2": report keys also set aside (e.g. budget_evaluations, for a change
+# that only saves evaluations).
 set -uo pipefail
 if [ $# -lt 2 ]; then
   echo "usage: $0 OLD_ROTCLEAN NEW_ROTCLEAN [EXTRA_INPUT ...]" >&2
@@ -37,10 +39,11 @@ inputs+=("$@")
 options=("" "--no-reduce --quantize float" "--player both" "--meshopt" "--max-error-mm 1"
   "--shared-times" "--drop-rest" "--quantize 8")
 
-strip='import json, sys
+strip='import json, os, sys
+skip = {"seconds", "input", "output"} | set(os.environ.get("IDENTITY_IGNORE", "").split())
 def strip(x):
     if isinstance(x, dict):
-        return {k: strip(v) for k, v in x.items() if k not in ("seconds", "input", "output")}
+        return {k: strip(v) for k, v in x.items() if k not in skip}
     if isinstance(x, list):
         return [strip(v) for v in x]
     return x
