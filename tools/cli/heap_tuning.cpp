@@ -22,6 +22,10 @@ void tune_heap() {
   // batch's next file reuses it instead of faulting it in again).
   mallopt(M_TOP_PAD, static_cast<int>(kStep));
   mallopt(M_TRIM_THRESHOLD, static_cast<int>(2 * kStep));
+  // Blocks below 2 * kStep come from the heap, to be reused when freed, not from fresh mappings
+  // that fault in page by page at every allocation: a long clip's reduction builds each track's
+  // source curve (18 MB for ten minutes at 120 Hz) again at every tolerance.
+  mallopt(M_MMAP_THRESHOLD, static_cast<int>(2 * kStep));
   // Extend the heap once now, with small blocks (below the mmap threshold they come from the
   // heap), so that the step exists to be advised; then give them back to the allocator.
   char* const before = static_cast<char*>(sbrk(0));
