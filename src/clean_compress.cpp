@@ -454,8 +454,10 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
   AnimationOutcome outcome;
   evaluations += final_check(skeleton, bo, bound, comp, pass, outcome.errors);
   if (reallocate && options.quantize == QuantizeMode::Auto &&
-      within(object_mm(outcome.errors), bound, 1.0))
+      within(object_mm(outcome.errors), bound, 1.0)) {
     evaluations += integer_fallback(comp, bound, pass, outcome.errors);
+    evaluations += every_key_fallback(comp, bound, pass, outcome.errors);
+  }
   outcome.budget_scale = pass.scale;
   outcome.evaluations = evaluations;
   write_back(anim, pass, stored, options, outcome);

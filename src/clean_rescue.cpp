@@ -4,6 +4,7 @@
 // 16-bit codes are tried as they are.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -207,6 +208,43 @@ int integer_fallback(const Compressor& comp, const std::vector<double>& bound, P
     errors = std::move(e);
   }
   return evaluations;
+}
+
+}  // namespace rotclean::detail
+
+namespace rotclean::detail {
+
+// The plainest integer storage as one more candidate: every LINEAR track with every key in its
+// 16-bit codes (the memo's every-key search), so sharing the source's time input. The steering
+// above can leave a track near the root in floats while reduced tracks below it spend the
+// budget it would need (CesiumMan at 0.0546 mm: the pelvis in floats, two arms reduced, 7860
+// bytes where every key in shorts stores 7488 and errs 0.0508 mm). Taken where it stores fewer
+// bytes and the full pose holds on the final grid.
+int every_key_fallback(const Compressor& comp, const std::vector<double>& bound, Pass& pass,
+                       std::vector<NodeError>& errors) {
+  const std::size_t tracks = comp.cleaned.size();
+  std::vector<Candidate> trial = pass.cands;
+  std::vector<char> changed(tracks, 0);
+  detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
+    const Candidate& c = pass.cands[i];
+    if (c.constant || c.dropped || c.tolerance_rad <= 0.0 ||
+        (i < comp.stored.size() && comp.stored[i].keep))
+      return;
+    auto found = comp.every_key_int16(i);
+    if (!found) return;
+    found->first.tolerance_rad = c.tolerance_rad;
+    trial[i] = std::move(found->first);
+    changed[i] = 1;
+  });
+  if (std::find(changed.begin(), changed.end(), 1) == changed.end()) return 0;
+  comp.finish(trial, !comp.options.shared_times);
+  if (stored_bytes(trial) >= stored_bytes(pass.cands)) return 0;
+  std::vector<NodeError> e = comp.measure(trial, kFinalGridHz);
+  if (within(object_mm(e), bound, 1.0)) {
+    pass.cands = std::move(trial);
+    errors = std::move(e);
+  }
+  return 1;
 }
 
 }  // namespace rotclean::detail

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
@@ -143,6 +144,50 @@ TEST(CompressCli, NoFloatTrackLeftWhereEveryKeyShortsHoldTheBudget) {
     }
   }
   std::printf("%d float track(s) that shorts would store smaller, each over the budget\n", checked);
+}
+
+// The plainest integer storage is always a candidate: the default clean never stores more
+// rotation bytes than every LINEAR track with every key rounded to shorts (8 bytes a key, each
+// distinct time input once) wherever that rounding holds the 0.1 mm budget for both slerp
+// players. BoxAnimated stored 36 bytes where shorts at every key store 24 and err 0.002 mm,
+// before the compression stage tried them after its final check.
+TEST(CompressCli, NeverMoreBytesThanEveryKeyInShortsWhereTheyHold) {
+  int compared = 0;
+  for (const char* rig : {"BoxAnimated/BoxAnimated.gltf", "AnimatedTriangle/AnimatedTriangle.gltf",
+                          "SimpleSkin/SimpleSkin.gltf", "RiggedSimple/RiggedSimple.glb",
+                          "RiggedFigure/RiggedFigure.glb", "CesiumMan/CesiumMan.glb",
+                          "InterpolationTest/InterpolationTest.glb", "Fox/Fox.glb"}) {
+    TempDir dir;
+    const Document src = load(testdata(rig));
+    Document trial = src;
+    std::size_t bytes = 0;
+    std::vector<std::vector<float>> inputs;
+    bool all_linear = true;
+    for (Animation& a : trial.animations)
+      for (RotationChannel& rc : a.rotations) {
+        all_linear = all_linear && rc.track.interpolation == Interpolation::Linear;
+        normalize_keys(rc.track.values);
+        make_continuous(rc.track.values);
+        for (glm::quat& q : rc.track.values)
+          for (int c = 0; c < 4; ++c) q[c] = decode_snorm16(encode_snorm16(q[c]));
+        bytes += 8 * rc.track.values.size();
+        if (std::find(inputs.begin(), inputs.end(), rc.track.times) == inputs.end()) {
+          inputs.push_back(rc.track.times);
+          bytes += 4 * rc.track.times.size();
+        }
+      }
+    if (!all_linear) continue;
+    const double err = std::max(max_of(node_errors_mm(src, trial, Blend::Slerp, false)),
+                                max_of(node_errors_mm(src, trial, Blend::Slerp, true)));
+    if (err > 0.1) continue;
+    const fs::path report = dir / "r.json";
+    clean(dir, rig, {"--report", report.string()});
+    const auto j = nlohmann::json::parse(test::read_bytes(report));
+    EXPECT_LE(j["totals"]["rotation_bytes_out"].get<std::size_t>(), bytes)
+        << rig << ": every key in shorts errs " << err << " mm";
+    ++compared;
+  }
+  EXPECT_GE(compared, 3);
 }
 
 TEST(CompressCli, UnknownJointNameIsAUsageError) {
