@@ -91,7 +91,9 @@ add_library(rotclean_genclip STATIC tools/gen/gen_clip.cpp)
 target_include_directories(rotclean_genclip PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools/gen)
 target_link_libraries(rotclean_genclip PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(rotclean_genclip PRIVATE ${ROTCLEAN_WARNINGS})
-add_executable(rotclean_gen tools/gen/main.cpp)
+# The CLI's heap settings too: --roundtrip is the baseline the peers script compares `clean` with.
+add_executable(rotclean_gen tools/gen/main.cpp tools/cli/heap_tuning.cpp)
+target_include_directories(rotclean_gen PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli)
 target_link_libraries(rotclean_gen PRIVATE rotclean rotclean_genclip CLI11::CLI11)
 target_compile_options(rotclean_gen PRIVATE ${ROTCLEAN_WARNINGS})
 

@@ -223,8 +223,9 @@ namespace rotclean::detail {
 int every_key_fallback(const Compressor& comp, const std::vector<double>& bound, Pass& pass,
                        std::vector<NodeError>& errors) {
   const std::size_t tracks = comp.cleaned.size();
+  const std::vector<double> limits = alone_limits_rad(comp.skeleton, bound, comp.options.shell_mm);
   std::vector<Candidate> trial = pass.cands;
-  std::vector<char> changed(tracks, 0);
+  std::vector<char> changed(tracks, 0), hopeless(tracks, 0);
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
     if (c.constant || c.dropped || c.tolerance_rad <= 0.0 ||
@@ -232,19 +233,26 @@ int every_key_fallback(const Compressor& comp, const std::vector<double>& bound,
       return;
     auto found = comp.every_key_int16(i);
     if (!found) return;
+    // Codes that err more than their node could take alone cannot hold in the full pose.
+    hopeless[i] = found->second > limits[static_cast<std::size_t>(comp.anim.rotations[i].node)];
     found->first.tolerance_rad = c.tolerance_rad;
     trial[i] = std::move(found->first);
     changed[i] = 1;
   });
-  if (std::find(changed.begin(), changed.end(), 1) == changed.end()) return 0;
+  if (std::find(changed.begin(), changed.end(), 1) == changed.end() ||
+      std::find(hopeless.begin(), hopeless.end(), 1) != hopeless.end())
+    return 0;
   comp.finish(trial, !comp.options.shared_times);
   if (stored_bytes(trial) >= stored_bytes(pass.cands)) return 0;
+  // The refinement's grid first (its measurements are memoized by chain and cheap): a trial over
+  // a bound there is not worth the final grid.
+  if (!within(object_mm(comp.measure(trial, 0.0)), bound, 1.0)) return 1;
   std::vector<NodeError> e = comp.measure(trial, kFinalGridHz);
   if (within(object_mm(e), bound, 1.0)) {
     pass.cands = std::move(trial);
     errors = std::move(e);
   }
-  return 1;
+  return 2;
 }
 
 }  // namespace rotclean::detail

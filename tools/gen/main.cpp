@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "gen_clip.hpp"
+#include "heap_tuning.hpp"
 #include "rotclean/gltf_io.hpp"
 
 namespace {
@@ -38,6 +39,7 @@ void write_file(const std::filesystem::path& out, const std::vector<std::uint8_t
 }  // namespace
 
 int main(int argc, char** argv) {
+  rotclean::cli::tune_heap();
   CLI::App app{"rotclean_gen: write a synthetic motion-capture clip as .glb"};
   rotclean::gen::GenOptions o;
   std::string out;
