@@ -224,24 +224,29 @@ int every_key_fallback(const Compressor& comp, const std::vector<double>& bound,
                        std::vector<NodeError>& errors) {
   const std::size_t tracks = comp.cleaned.size();
   const std::vector<double> limits = alone_limits_rad(comp.skeleton, bound, comp.options.shell_mm);
-  std::vector<Candidate> trial = pass.cands;
-  std::vector<char> changed(tracks, 0), hopeless(tracks, 0);
+  std::vector<std::optional<Candidate>> alt(tracks);
+  std::vector<char> hopeless(tracks, 0);
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
     if (c.constant || c.dropped || c.tolerance_rad <= 0.0 ||
         (i < comp.stored.size() && comp.stored[i].keep))
+      return;
+    // Already every key in shorts (dense capture): nothing to build (a long clip's keys).
+    if (c.encoding == Encoding::Int16 && c.write->times.size() == comp.cleaned[i].times.size())
       return;
     auto found = comp.every_key_int16(i);
     if (!found) return;
     // Codes that err more than their node could take alone cannot hold in the full pose.
     hopeless[i] = found->second > limits[static_cast<std::size_t>(comp.anim.rotations[i].node)];
     found->first.tolerance_rad = c.tolerance_rad;
-    trial[i] = std::move(found->first);
-    changed[i] = 1;
+    alt[i] = std::move(found->first);
   });
-  if (std::find(changed.begin(), changed.end(), 1) == changed.end() ||
+  if (std::none_of(alt.begin(), alt.end(), [](const auto& a) { return a.has_value(); }) ||
       std::find(hopeless.begin(), hopeless.end(), 1) != hopeless.end())
     return 0;
+  std::vector<Candidate> trial = pass.cands;
+  for (std::size_t i = 0; i < tracks; ++i)
+    if (alt[i]) trial[i] = std::move(*alt[i]);
   comp.finish(trial, !comp.options.shared_times);
   if (stored_bytes(trial) >= stored_bytes(pass.cands)) return 0;
   // The refinement's grid first (its measurements are memoized by chain and cheap): a trial over
