@@ -10,7 +10,8 @@
 //      integer keys need, the chains that go over tightened to pay for it: clean_rescue.cpp);
 //   4. the final full pose (dense grid plus a 1 kHz grid) is checked: nodes over their bound
 //      tighten their chains and everything is compressed again; float tracks left whose
-//      every-key 16-bit codes store less then get them where the full pose still holds.
+//      every-key 16-bit codes store less then get them where the full pose still holds, and
+//      last every track's every key in 16-bit codes is tried where that stores less.
 #include "clean_compress.hpp"
 
 #include <algorithm>
