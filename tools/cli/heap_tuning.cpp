@@ -25,7 +25,10 @@ void tune_heap() {
   // Blocks below 2 * kStep come from the heap, to be reused when freed, not from fresh mappings
   // that fault in page by page at every allocation: a long clip's reduction builds each track's
   // source curve (18 MB for ten minutes at 120 Hz) again at every tolerance.
-  mallopt(M_MMAP_THRESHOLD, static_cast<int>(2 * kStep));
+  // glibc documents 32 MiB as the largest threshold on 64-bit systems (2.36 takes more): where
+  // 64 MiB is refused, 32 MiB still covers those curves.
+  if (mallopt(M_MMAP_THRESHOLD, static_cast<int>(2 * kStep)) == 0)
+    mallopt(M_MMAP_THRESHOLD, static_cast<int>(kStep));
   // Extend the heap once now, with small blocks (below the mmap threshold they come from the
   // heap), so that the step exists to be advised; then give them back to the allocator.
   char* const before = static_cast<char*>(sbrk(0));
