@@ -4,7 +4,6 @@
 // 16-bit codes are tried as they are.
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -46,6 +45,26 @@ std::vector<double> alone_limits_rad(const Skeleton& skeleton, const std::vector
   std::vector<double> limit = alone_chords(skeleton, bound, shell_mm, kRescueSlack);
   for (double& l : limit) l = 2.0 * std::asin(0.5 * l);
   return limit;
+}
+
+// Track i in its every-key 16-bit codes (Compressor::every_key_int16) at the pass's tolerance,
+// where the pass may rewrite it (not constant, dropped or kept as stored), and whether those
+// codes err more than its node could take alone (`limits`: alone_limits_rad).
+struct Shorts {
+  Candidate cand;
+  bool too_far = false;
+};
+std::optional<Shorts> every_key_shorts(const Compressor& comp, const Pass& pass,
+                                       const std::vector<double>& limits, std::size_t i) {
+  const Candidate& c = pass.cands[i];
+  if (c.constant || c.dropped || c.tolerance_rad <= 0.0 ||
+      (i < comp.stored.size() && comp.stored[i].keep))
+    return std::nullopt;
+  auto found = comp.every_key_int16(i);
+  if (!found) return std::nullopt;
+  found->first.tolerance_rad = c.tolerance_rad;
+  return Shorts{std::move(found->first),
+                found->second > limits[static_cast<std::size_t>(comp.anim.rotations[i].node)]};
 }
 
 std::vector<Rescue> find_rescues(const Compressor& comp, const Pass& pass,
@@ -175,15 +194,11 @@ int integer_fallback(const Compressor& comp, const std::vector<double>& bound, P
   const std::vector<double> limits = alone_limits_rad(comp.skeleton, bound, comp.options.shell_mm);
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
-    if (c.encoding != Encoding::Float || c.constant || c.dropped || c.tolerance_rad <= 0.0 ||
-        (i < comp.stored.size() && comp.stored[i].keep))
-      return;
-    auto found = comp.every_key_int16(i);
-    if (!found || candidate_bytes(found->first) >= candidate_bytes(c)) return;
-    if (found->second > limits[static_cast<std::size_t>(comp.anim.rotations[i].node)]) return;
-    found->first.tolerance_rad = c.tolerance_rad;
-    saving[i] = candidate_bytes(c) - candidate_bytes(found->first);
-    alt[i] = std::move(found->first);
+    if (c.encoding != Encoding::Float) return;
+    std::optional<Shorts> shorts = every_key_shorts(comp, pass, limits, i);
+    if (!shorts || shorts->too_far || candidate_bytes(shorts->cand) >= candidate_bytes(c)) return;
+    saving[i] = candidate_bytes(c) - candidate_bytes(shorts->cand);
+    alt[i] = std::move(shorts->cand);
   });
   std::vector<std::size_t> order;
   for (std::size_t i = 0; i < tracks; ++i)
@@ -216,10 +231,9 @@ namespace rotclean::detail {
 
 // The plainest integer storage as one more candidate: every LINEAR track with every key in its
 // 16-bit codes (the memo's every-key search), so sharing the source's time input. The steering
-// above can leave a track near the root in floats while reduced tracks below it spend the
-// budget it would need (CesiumMan at 0.0546 mm: the pelvis in floats, two arms reduced, 7860
-// bytes where every key in shorts stores 7488 and errs 0.0508 mm). Taken where it stores fewer
-// bytes and the full pose holds on the final grid.
+// above can reduce a track's keys where every key in shorts stores less within the budget
+// (BoxAnimated at 0.1 mm: 36 bytes, where every key in shorts stores 24 and errs 0.0018 mm).
+// Taken where it stores fewer bytes and the full pose holds on the final grid.
 int every_key_fallback(const Compressor& comp, const std::vector<double>& bound, Pass& pass,
                        std::vector<NodeError>& errors) {
   const std::size_t tracks = comp.cleaned.size();
@@ -228,18 +242,14 @@ int every_key_fallback(const Compressor& comp, const std::vector<double>& bound,
   std::vector<char> hopeless(tracks, 0);
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
-    if (c.constant || c.dropped || c.tolerance_rad <= 0.0 ||
-        (i < comp.stored.size() && comp.stored[i].keep))
-      return;
     // Already every key in shorts (dense capture): nothing to build (a long clip's keys).
     if (c.encoding == Encoding::Int16 && c.write->times.size() == comp.cleaned[i].times.size())
       return;
-    auto found = comp.every_key_int16(i);
-    if (!found) return;
+    std::optional<Shorts> shorts = every_key_shorts(comp, pass, limits, i);
+    if (!shorts) return;
     // Codes that err more than their node could take alone cannot hold in the full pose.
-    hopeless[i] = found->second > limits[static_cast<std::size_t>(comp.anim.rotations[i].node)];
-    found->first.tolerance_rad = c.tolerance_rad;
-    alt[i] = std::move(found->first);
+    hopeless[i] = shorts->too_far;
+    alt[i] = std::move(shorts->cand);
   });
   if (std::none_of(alt.begin(), alt.end(), [](const auto& a) { return a.has_value(); }) ||
       std::find(hopeless.begin(), hopeless.end(), 1) != hopeless.end())
