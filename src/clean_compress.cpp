@@ -10,8 +10,7 @@
 //      integer keys need, the chains that go over tightened to pay for it: clean_rescue.cpp);
 //   4. the final full pose (dense grid plus a 1 kHz grid) is checked: nodes over their bound
 //      tighten their chains and everything is compressed again; float tracks left whose
-//      every-key 16-bit codes store less then get them where the full pose still holds, and
-//      last every track's every key in 16-bit codes is tried where that stores less.
+//      every-key 16-bit codes store less then get them where the full pose still holds.
 #include "clean_compress.hpp"
 
 #include <algorithm>
@@ -455,10 +454,8 @@ AnimationOutcome compress_animation(const Skeleton& skeleton, Animation& anim,
   AnimationOutcome outcome;
   evaluations += final_check(skeleton, bo, bound, comp, pass, outcome.errors);
   if (reallocate && options.quantize == QuantizeMode::Auto &&
-      within(object_mm(outcome.errors), bound, 1.0)) {
+      within(object_mm(outcome.errors), bound, 1.0))
     evaluations += integer_fallback(comp, bound, pass, outcome.errors);
-    evaluations += every_key_fallback(comp, bound, pass, outcome.errors);
-  }
   outcome.budget_scale = pass.scale;
   outcome.evaluations = evaluations;
   write_back(anim, pass, stored, options, outcome);

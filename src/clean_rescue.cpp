@@ -47,26 +47,6 @@ std::vector<double> alone_limits_rad(const Skeleton& skeleton, const std::vector
   return limit;
 }
 
-// Track i in its every-key 16-bit codes (Compressor::every_key_int16) at the pass's tolerance,
-// where the pass may rewrite it (not constant, dropped or kept as stored), and whether those
-// codes err more than its node could take alone (`limits`: alone_limits_rad).
-struct Shorts {
-  Candidate cand;
-  bool too_far = false;
-};
-std::optional<Shorts> every_key_shorts(const Compressor& comp, const Pass& pass,
-                                       const std::vector<double>& limits, std::size_t i) {
-  const Candidate& c = pass.cands[i];
-  if (c.constant || c.dropped || c.tolerance_rad <= 0.0 ||
-      (i < comp.stored.size() && comp.stored[i].keep))
-    return std::nullopt;
-  auto found = comp.every_key_int16(i);
-  if (!found) return std::nullopt;
-  found->first.tolerance_rad = c.tolerance_rad;
-  return Shorts{std::move(found->first),
-                found->second > limits[static_cast<std::size_t>(comp.anim.rotations[i].node)]};
-}
-
 std::vector<Rescue> find_rescues(const Compressor& comp, const Pass& pass,
                                  const std::vector<double>& bound) {
   const std::size_t tracks = comp.cleaned.size();
@@ -194,11 +174,15 @@ int integer_fallback(const Compressor& comp, const std::vector<double>& bound, P
   const std::vector<double> limits = alone_limits_rad(comp.skeleton, bound, comp.options.shell_mm);
   detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
     const Candidate& c = pass.cands[i];
-    if (c.encoding != Encoding::Float) return;
-    std::optional<Shorts> shorts = every_key_shorts(comp, pass, limits, i);
-    if (!shorts || shorts->too_far || candidate_bytes(shorts->cand) >= candidate_bytes(c)) return;
-    saving[i] = candidate_bytes(c) - candidate_bytes(shorts->cand);
-    alt[i] = std::move(shorts->cand);
+    if (c.encoding != Encoding::Float || c.constant || c.dropped || c.tolerance_rad <= 0.0 ||
+        (i < comp.stored.size() && comp.stored[i].keep))
+      return;
+    auto found = comp.every_key_int16(i);
+    if (!found || candidate_bytes(found->first) >= candidate_bytes(c)) return;
+    if (found->second > limits[static_cast<std::size_t>(comp.anim.rotations[i].node)]) return;
+    found->first.tolerance_rad = c.tolerance_rad;
+    saving[i] = candidate_bytes(c) - candidate_bytes(found->first);
+    alt[i] = std::move(found->first);
   });
   std::vector<std::size_t> order;
   for (std::size_t i = 0; i < tracks; ++i)
@@ -223,51 +207,6 @@ int integer_fallback(const Compressor& comp, const std::vector<double>& bound, P
     errors = std::move(e);
   }
   return evaluations;
-}
-
-}  // namespace rotclean::detail
-
-namespace rotclean::detail {
-
-// The plainest integer storage as one more candidate: every LINEAR track with every key in its
-// 16-bit codes (the memo's every-key search), so sharing the source's time input. The steering
-// above can reduce a track's keys where every key in shorts stores less within the budget
-// (BoxAnimated at 0.1 mm: 36 bytes, where every key in shorts stores 24 and errs 0.0018 mm).
-// Taken where it stores fewer bytes and the full pose holds on the final grid.
-int every_key_fallback(const Compressor& comp, const std::vector<double>& bound, Pass& pass,
-                       std::vector<NodeError>& errors) {
-  const std::size_t tracks = comp.cleaned.size();
-  const std::vector<double> limits = alone_limits_rad(comp.skeleton, bound, comp.options.shell_mm);
-  std::vector<std::optional<Candidate>> alt(tracks);
-  std::vector<char> hopeless(tracks, 0);
-  detail::parallel_items(tracks, comp.options.jobs, [&](std::size_t i) {
-    const Candidate& c = pass.cands[i];
-    // Already every key in shorts (dense capture): nothing to build (a long clip's keys).
-    if (c.encoding == Encoding::Int16 && c.write->times.size() == comp.cleaned[i].times.size())
-      return;
-    std::optional<Shorts> shorts = every_key_shorts(comp, pass, limits, i);
-    if (!shorts) return;
-    // Codes that err more than their node could take alone cannot hold in the full pose.
-    hopeless[i] = shorts->too_far;
-    alt[i] = std::move(shorts->cand);
-  });
-  if (std::none_of(alt.begin(), alt.end(), [](const auto& a) { return a.has_value(); }) ||
-      std::find(hopeless.begin(), hopeless.end(), 1) != hopeless.end())
-    return 0;
-  std::vector<Candidate> trial = pass.cands;
-  for (std::size_t i = 0; i < tracks; ++i)
-    if (alt[i]) trial[i] = std::move(*alt[i]);
-  comp.finish(trial, !comp.options.shared_times);
-  if (stored_bytes(trial) >= stored_bytes(pass.cands)) return 0;
-  // The refinement's grid first (its measurements are memoized by chain and cheap): a trial over
-  // a bound there is not worth the final grid.
-  if (!within(object_mm(comp.measure(trial, 0.0)), bound, 1.0)) return 1;
-  std::vector<NodeError> e = comp.measure(trial, kFinalGridHz);
-  if (within(object_mm(e), bound, 1.0)) {
-    pass.cands = std::move(trial);
-    errors = std::move(e);
-  }
-  return 2;
 }
 
 }  // namespace rotclean::detail

@@ -64,10 +64,4 @@ int rescue_floats(const Skeleton& skeleton, const BudgetOptions& bo,
 int integer_fallback(const Compressor& comp, const std::vector<double>& bound, Pass& pass,
                      std::vector<NodeError>& errors);
 
-// After integer_fallback: every LINEAR track with every key in 16-bit codes, taken where that
-// stores fewer bytes and the full pose holds on the final grid; `errors` follows. Returns the
-// evaluations made (0 to 2).
-int every_key_fallback(const Compressor& comp, const std::vector<double>& bound, Pass& pass,
-                       std::vector<NodeError>& errors);
-
 }  // namespace rotclean::detail

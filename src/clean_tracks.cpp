@@ -197,6 +197,17 @@ void keep_duration_and_channels(const Animation& anim, std::vector<Candidate>& c
   }
 }
 
+// Whether some pair of consecutive keys, made unit, has |dot| below min_dot: the pairs
+// augment() (source_curve.hpp) inserts midpoints into.
+bool turns_past(const RotationTrack& t, double min_dot) {
+  for (std::size_t k = 1; k < t.values.size(); ++k) {
+    const glm::dquat a = glm::normalize(glm::dquat(t.values[k - 1]));
+    const glm::dquat b = glm::normalize(glm::dquat(t.values[k]));
+    if (std::abs(glm::dot(a, b)) < min_dot) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 Candidate compress_linear(const RotationTrack& src, double tol, bool keep_duration,
@@ -240,6 +251,10 @@ std::optional<std::pair<Candidate, double>> Compressor::every_key_int16(std::siz
   if (cleaned[i].interpolation != Interpolation::Linear || !compressible(cleaned[i]) ||
       i >= memos.size())
     return std::nullopt;
+  // A reducing clean keeps every played pair within reduce.hpp's min_dot (about 174 degrees),
+  // inserting midpoints where the source turns further: its source keys alone would leave a pair
+  // whose direction hangs on the sign of a dot near 0, which players may read either way.
+  if (options.reduce && turns_past(cleaned[i], ReduceOptions{}.min_dot)) return std::nullopt;
   CleanOptions o = options;
   o.reduce = false;
   o.quantize = QuantizeMode::Int16;

@@ -151,7 +151,9 @@ struct Compressor {
 
   // LINEAR track i with every key in 16-bit codes whatever its tolerance (the memo's every-key
   // search), and the angle those codes err by as a player plays them (length error included);
-  // nullopt where no code fits some key. Only the full pose can say whether it may be written.
+  // nullopt where no code fits some key, and in a reducing clean where two consecutive keys
+  // turn past reduce.hpp's min_dot (the track's every-key set holds midpoints there). Only the
+  // full pose can say whether it may be written.
   std::optional<std::pair<Candidate, double>> every_key_int16(std::size_t i) const;
 
   std::vector<Candidate> run(std::span<const NodeTolerance> tols) const;

@@ -13,6 +13,7 @@
 #include "rotclean/metric.hpp"
 #include "rotclean/quantize.hpp"
 #include "rotclean/quat.hpp"
+#include "rotclean/reduce.hpp"
 #include "rotclean/skeleton.hpp"
 #include "test_util.hpp"
 
@@ -146,11 +147,12 @@ TEST(CompressCli, NoFloatTrackLeftWhereEveryKeyShortsHoldTheBudget) {
   std::printf("%d float track(s) that shorts would store smaller, each over the budget\n", checked);
 }
 
-// The plainest integer storage is always a candidate: the default clean never stores more
-// rotation bytes than every LINEAR track with every key rounded to shorts (8 bytes a key, each
-// distinct time input once) wherever that rounding holds the 0.1 mm budget for both slerp
-// players. BoxAnimated stored 36 bytes where shorts at every key store 24 and err 0.002 mm,
-// before the compression stage tried them after its final check.
+// The default clean never stores more rotation bytes than every LINEAR track with every key
+// rounded to shorts (8 bytes a key, each distinct time input once) wherever that rounding holds
+// the 0.1 mm budget for both slerp players. Not asked of a rig with two consecutive keys that
+// turn past reduce.hpp's min_dot: a reducing clean inserts midpoints there so that every
+// player turns the same way (BoxAnimated's half turn: 36 bytes, where its two keys alone in
+// shorts would store 24 with a dot of 3e-5 between them).
 TEST(CompressCli, NeverMoreBytesThanEveryKeyInShortsWhereTheyHold) {
   int compared = 0;
   for (const char* rig : {"BoxAnimated/BoxAnimated.gltf", "AnimatedTriangle/AnimatedTriangle.gltf",
@@ -162,12 +164,16 @@ TEST(CompressCli, NeverMoreBytesThanEveryKeyInShortsWhereTheyHold) {
     Document trial = src;
     std::size_t bytes = 0;
     std::vector<std::vector<float>> inputs;
-    bool all_linear = true;
+    bool all_linear = true, turns_past = false;
     for (Animation& a : trial.animations)
       for (RotationChannel& rc : a.rotations) {
         all_linear = all_linear && rc.track.interpolation == Interpolation::Linear;
         normalize_keys(rc.track.values);
         make_continuous(rc.track.values);
+        for (std::size_t k = 1; k < rc.track.values.size(); ++k)
+          turns_past =
+              turns_past || std::abs(glm::dot(rc.track.values[k - 1], rc.track.values[k])) <
+                                ReduceOptions{}.min_dot;
         for (glm::quat& q : rc.track.values)
           for (int c = 0; c < 4; ++c) q[c] = decode_snorm16(encode_snorm16(q[c]));
         bytes += 8 * rc.track.values.size();
@@ -176,7 +182,7 @@ TEST(CompressCli, NeverMoreBytesThanEveryKeyInShortsWhereTheyHold) {
           bytes += 4 * rc.track.times.size();
         }
       }
-    if (!all_linear) continue;
+    if (!all_linear || turns_past) continue;
     const double err = std::max(max_of(node_errors_mm(src, trial, Blend::Slerp, false)),
                                 max_of(node_errors_mm(src, trial, Blend::Slerp, true)));
     if (err > 0.1) continue;
