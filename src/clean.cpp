@@ -169,8 +169,8 @@ struct AnimationRun {
   std::vector<RotationTrack> reference;
   std::vector<char> reference_is_track;
   std::vector<detail::StoredTrack> stored;
-  std::vector<float> grid;                           // --rate's uniform grid
-  std::set<std::string> anim_in;                     // source accessors counted for this animation
+  SharedArray<float> grid;        // --rate's uniform grid, shared by the tracks resampled on it
+  std::set<std::string> anim_in;  // source accessors counted for this animation
   std::vector<std::optional<RotationTrack>> played;  // what a player reads if not rc.track
   std::vector<NodeError> errors;  // the final check's, when compression measured it
 };
@@ -275,6 +275,7 @@ void clean_channel(CleanRun& run, AnimationRun& a, std::size_t ri, RotationChann
   if (run.options.rate_hz && source.interpolation != Interpolation::Step) {
     if (short_arc) cr.flips_fixed = count_flips(source.values);
     rc.track = resample(source, a.grid, run.options.interp);
+    rc.track.times = a.grid;           // the same times: one copy for every track
     make_continuous(rc.track.values);  // resample promises it; cheap to be sure
   } else {
     rc.track = source;

@@ -20,8 +20,8 @@ namespace {
 std::size_t values_bytes(std::size_t n, Encoding e) { return encoded_bytes(n, e) - 4 * n; }
 
 // Bit for bit (a float's -0 is not its +0 here).
-template <class T>
-bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+template <class A, class B>
+bool same_bytes(const A& a, const B& b) {
   return std::ranges::equal(bytes_of(a), bytes_of(b));
 }
 

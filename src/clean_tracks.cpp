@@ -5,7 +5,9 @@
 #include "clean_tracks.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <numbers>
@@ -94,6 +96,19 @@ void set_keys(Candidate& c, Interpolation interp, std::vector<float> times,
   c.decoded->interpolation = interp;
   c.decoded->times = std::move(times);
   c.decoded->values = std::move(played);
+}
+
+// A candidate that keeps every source key reads the source's times rather than a copy of them
+// (on a long clip, a copy per track and per candidate held).
+void reuse_source_times(Candidate& c, const RotationTrack& src) {
+  auto same = [&](const SharedArray<float>& t) {
+    return !t.shares(src.times) && t.size() == src.times.size() &&
+           std::equal(t.begin(), t.end(), src.times.begin(), [](float a, float b) {
+             return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b);
+           });
+  };
+  if (same(c.write->times)) c.write.edit().times = src.times;
+  if (c.decoded && same(c.decoded->times)) c.decoded->times = src.times;
 }
 
 // Tries the meshopt filter on keys chosen for its own bound; keeps it when it fits.
@@ -230,8 +245,9 @@ Candidate compress_linear(const RotationTrack& src, double tol, bool keep_durati
   }
   c.encoding = ct.encoding;
   c.constant = ct.constant;
-  set_keys(c, Interpolation::Linear, ct.times, ct.values);
+  set_keys(c, Interpolation::Linear, std::move(ct.times), std::move(ct.values));
   if (meshopt_allowed(o)) prefer_meshopt(c, src, tol, o, co.reduce);
+  reuse_source_times(c, src);
   return c;
 }
 

@@ -10,12 +10,21 @@
 #include <vector>
 
 #include "fingerprint.hpp"
+#include "rotclean/shared_array.hpp"
 
 namespace rotclean::detail {
 
 template <class T>
+std::span<const unsigned char> bytes_of(std::span<const T> v) {
+  return {reinterpret_cast<const unsigned char*>(v.data()), v.size_bytes()};
+}
+template <class T>
 std::span<const unsigned char> bytes_of(const std::vector<T>& v) {
-  return {reinterpret_cast<const unsigned char*>(v.data()), v.size() * sizeof(T)};
+  return bytes_of(std::span<const T>(v));
+}
+template <class T>
+std::span<const unsigned char> bytes_of(const SharedArray<T>& v) {
+  return bytes_of(std::span<const T>(v));
 }
 
 class ContentSet {

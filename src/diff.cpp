@@ -198,11 +198,12 @@ class Instant {
            std::span<const Candidate* const> cand) {
     anim_.start = anim_.end = t;
     for (std::size_t i = 0; i < ref_.size(); ++i) {
-      ref_[i].times[0] = cand_[i].times[0] = t;
+      ref_[i].times.set(0, t);
+      cand_[i].times.set(0, t);
       ref_[i].values[0] =
           as_decoded_ ? glm::quat(sample_as_decoded(*ref[i], t)) : sample(*ref[i], t, Blend::Slerp);
       cand_[i].values[0] = cand[i]->at(t);
-      anim_.rotations[i].track.times[0] = t;
+      anim_.rotations[i].track.times.set(0, t);
       anim_.rotations[i].track.values[0] = ref_[i].values[0];
     }
     for (std::size_t i = 0; i < anim_.translations.size(); ++i) {

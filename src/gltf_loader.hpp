@@ -19,6 +19,7 @@
 #include "gltf_validate.hpp"
 #include "rotclean/error.hpp"
 #include "rotclean/gltf_io.hpp"
+#include "rotclean/shared_array.hpp"
 #include "source_file.hpp"
 
 namespace rotclean::detail::gltf_read {
@@ -31,8 +32,11 @@ struct Loader {
   SourceFile& src;
   Document& doc;
   std::set<int> stride_checked;
-  std::set<int> decoded_views;               // EXT_meshopt_compression views already decoded
-  std::map<int, std::vector<float>> inputs;  // input accessor -> repaired times
+  std::set<int> decoded_views;  // EXT_meshopt_compression views already decoded
+  // input accessor -> repaired times, shared by the rotation tracks that read them, and by
+  // every accessor of the same times (fingerprint -> times)
+  std::map<int, SharedArray<float>> inputs;
+  std::map<std::string, SharedArray<float>> distinct_inputs;
 
   [[noreturn]] void fail(const std::string& what) const { throw InputError(name + ": " + what); }
 
@@ -123,7 +127,8 @@ struct Loader {
 
   std::vector<float> floats(const detail::AccessorDesc& d, int accessor, const std::string& ctx);
 
-  const std::vector<float>& input_times(int accessor, const std::string& ctx);
+  const SharedArray<float>& input_times(int accessor, const std::string& ctx);
+  SharedArray<float> shared_times(std::vector<float> t);
 
   // ---- animations ----
 
@@ -153,7 +158,7 @@ struct Loader {
                                  detail::AccessorDesc& d);
   RotationChannel rotation_channel(const ChannelTarget& ch, int channel, int sampler_index,
                                    const tinygltf::AnimationSampler& sampler, Interpolation interp,
-                                   const std::vector<float>& times, const std::vector<float>& v,
+                                   const SharedArray<float>& times, const std::vector<float>& v,
                                    const detail::AccessorDesc& d) const;
   void load_channel(std::size_t a, std::size_t c, const json& jc, Animation& out, bool& any);
   void load_animations();

@@ -416,7 +416,7 @@ Document load_impl(std::span<const std::uint8_t> bytes, const std::string& name,
   src->base_dir = base_dir;
   fs::path ext = fs::path(name).extension();
   src->glb = detail::has_glb_magic(bytes) || ext == ".glb" || ext == ".GLB";
-  Loader loader{name, options, *src, doc, {}, {}, {}};
+  Loader loader{name, options, *src, doc, {}, {}, {}, {}};
   try {
     loader.parse(bytes, src->glb);
     if (release) std::vector<std::uint8_t>().swap(*release);

@@ -3,8 +3,10 @@
 // (meshopt-compressed views decoded first), and the rotation, translation and scale tracks
 // built; weights and other pointers are counted and passed through.
 #include <cmath>
+#include <cstring>
 #include <limits>
 
+#include "fingerprint.hpp"
 #include "gltf_accessor.hpp"
 #include "gltf_loader.hpp"
 #include "gltf_meshopt.hpp"
@@ -85,7 +87,7 @@ std::vector<float> Loader::floats(const detail::AccessorDesc& d, int accessor,
   }
 }
 
-const std::vector<float>& Loader::input_times(int accessor, const std::string& ctx) {
+const SharedArray<float>& Loader::input_times(int accessor, const std::string& ctx) {
   auto found = inputs.find(accessor);
   if (found != inputs.end()) return found->second;
   const std::string actx = ctx + ": input accessor " + std::to_string(accessor);
@@ -121,7 +123,21 @@ const std::vector<float>& Loader::input_times(int accessor, const std::string& c
     repair(actx + ": " + std::to_string(moved) +
                " duplicate key time(s) moved to the next representable time (the jump is kept)",
            doc.repairs.duplicate_times, moved);
-  return inputs.emplace(accessor, std::move(t)).first->second;
+  return inputs.emplace(accessor, shared_times(std::move(t))).first->second;
+}
+
+// One array for every input accessor of the same times (exporters often write one per channel).
+SharedArray<float> Loader::shared_times(std::vector<float> t) {
+  detail::Fingerprint f;
+  f.add(t.size());
+  f.add(t.data(), t.size() * sizeof(float));
+  auto [it, fresh] = distinct_inputs.try_emplace(f.bytes());
+  if (!fresh && it->second.size() == t.size() &&
+      std::memcmp(it->second.data(), t.data(), t.size() * sizeof(float)) == 0)
+    return it->second;
+  SharedArray<float> shared(std::move(t));
+  if (fresh) it->second = shared;
+  return shared;
 }
 
 std::size_t Loader::morph_targets(int node) const {
@@ -240,9 +256,9 @@ std::size_t element(std::size_t k, std::size_t slot, Interpolation interp) {
 }
 
 template <class T, class Get>
-void fill_track(T& track, Interpolation interp, const std::vector<float>& times, Get get) {
+void fill_track(T& track, Interpolation interp, const SharedArray<float>& times, Get get) {
   track.interpolation = interp;
-  track.times = times;
+  track.times = times;  // a rotation track shares them; a Vec3Track copies
   const bool cubic = interp == Interpolation::CubicSpline;
   track.values.reserve(times.size());  // exactly: a long clip's keys are most of the memory
   if (cubic) {
@@ -262,7 +278,7 @@ void fill_track(T& track, Interpolation interp, const std::vector<float>& times,
 
 RotationChannel Loader::rotation_channel(const ChannelTarget& ch, int channel, int sampler_index,
                                          const tinygltf::AnimationSampler& sampler,
-                                         Interpolation interp, const std::vector<float>& times,
+                                         Interpolation interp, const SharedArray<float>& times,
                                          const std::vector<float>& v,
                                          const detail::AccessorDesc& d) const {
   RotationChannel r;
@@ -304,7 +320,7 @@ void Loader::load_channel(std::size_t a, std::size_t c, const json& jc, Animatio
   const tinygltf::AnimationSampler& sampler = anim.samplers[s];
   const std::string sctx = where(a, s);
   const Interpolation interp = read_interpolation(sampler, sctx);
-  const std::vector<float>& times = input_times(sampler.input, sctx);
+  const SharedArray<float>& times = input_times(sampler.input, sctx);
   if (interp == Interpolation::CubicSpline && times.size() < 2)
     fail(sctx + ": a CUBICSPLINE sampler needs at least 2 keyframes, input accessor " +
          std::to_string(sampler.input) + " has " + std::to_string(times.size()));

@@ -250,7 +250,7 @@ TEST(Diff, TwoFilesReportStructuralDifferences) {
   c.animations[0].rotations.erase(c.animations[0].rotations.begin());      // root: gone
   c.animations[1].name = "sprint";                                         // matched by index
   c.animations[1].end = 2.5f;
-  c.animations[1].rotations[0].track.times.back() = 2.5f;
+  c.animations[1].rotations[0].track.times.mut().back() = 2.5f;
   const DiffResult r = diff_documents(a, c);
   auto has = [&](const std::string& needle) {
     return std::any_of(r.structural.begin(), r.structural.end(),

@@ -5,6 +5,8 @@
 #include <glm/vec3.hpp>
 #include <vector>
 
+#include "rotclean/shared_array.hpp"
+
 namespace rotclean {
 
 // glTF sampler interpolation.
@@ -20,12 +22,13 @@ enum class Player { Slerp, Nlerp, Both };
 // How a rotation output accessor is stored (core glTF: float or normalized short / byte).
 enum class Encoding { Float, Int16, Int8 };
 
-// A rotation channel's keys. `times` are seconds, strictly increasing. `values` are unit
+// A rotation channel's keys. `times` are seconds, strictly increasing, shared by the copies of a
+// track and by the channels that share them in the file (shared_array.hpp). `values` are unit
 // quaternions once the engine has normalized them. For CUBICSPLINE, `in_tangents` and
 // `out_tangents` hold one tangent per key, per second, exactly as stored (not normalized).
 struct RotationTrack {
   Interpolation interpolation = Interpolation::Linear;
-  std::vector<float> times;
+  SharedArray<float> times;
   std::vector<glm::quat> values;
   std::vector<glm::quat> in_tangents;
   std::vector<glm::quat> out_tangents;
