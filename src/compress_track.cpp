@@ -3,11 +3,15 @@
 // With a memo (compress_memo.hpp) it skips the reductions and searches whose result an earlier
 // call already fixed.
 #include <algorithm>
+#include <array>
+#include <bit>
+#include <cstdint>
 #include <limits>
 #include <optional>
 
 #include "fingerprint.hpp"
 #include "quantize_search.hpp"
+#include "reduce_math.hpp"
 #include "rotclean/compress_memo.hpp"
 #include "rotclean/playback.hpp"
 #include "rotclean/quantize.hpp"
@@ -117,6 +121,35 @@ std::string keys_fingerprint(std::span<const float> times, std::span<const glm::
   return f.bytes();
 }
 
+bool same_float_bits(const glm::quat& a, const glm::quat& b) {
+  return std::bit_cast<std::array<std::uint32_t, 4>>(a) ==
+         std::bit_cast<std::array<std::uint32_t, 4>>(b);
+}
+
+// The search's codes packed (quantize_search.hpp's pack_code, from the keys searched), marked
+// kPackedNegated where the key searched is the track's key k made unit and negated (KnownCodes
+// reads a code back from the track's key) and kPackedFree where `free` says no code was refused
+// for it. A key searched that is neither that key nor its negation (a set with midpoints) is
+// never marked free, so no code is ever read back for it.
+std::vector<std::uint16_t> pack_codes(const Track& t, std::span<const glm::quat> values,
+                                      const QuantizedTrack& q,
+                                      const std::vector<std::uint8_t>& free) {
+  using namespace reduce_detail;
+  std::vector<std::uint16_t> packed(values.size());
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    const std::array<int, 4> c = {q.codes[4 * k], q.codes[4 * k + 1], q.codes[4 * k + 2],
+                                  q.codes[4 * k + 3]};
+    packed[k] = detail::pack_code(c, values[k], q.encoding);
+    if (values.size() != t.values.size() || k >= free.size() || !free[k]) continue;
+    const glm::quat u = to_f(normalized(to_d(t.values[k])));
+    if (same_float_bits(-u, values[k]))
+      packed[k] |= detail::kPackedNegated | detail::kPackedFree;
+    else if (same_float_bits(u, values[k]))
+      packed[k] |= detail::kPackedFree;
+  }
+  return packed;
+}
+
 // The memo's search over one key set, within `tolerance` (infinity: whatever the tolerance):
 // its codes, per-key freedom, largest key angle and what playing the decoded keys against the
 // source measures. A search that fails records below which tolerance every search fails (a key
@@ -136,18 +169,17 @@ void search_once(const Track& t, std::span<const float> times, std::span<const g
   QuantizeOptions qo;
   qo.tolerance_rad = tolerance;
   double failed = 0.0;
-  s.free.clear();
+  std::vector<std::uint8_t> free;
   std::optional<QuantizedTrack> q =
-      detail::quantize_search(values, enc, qo, failed, nullptr, &s.free);
+      detail::quantize_search(values, enc, qo, failed, nullptr, &free);
   if (!q) {
-    s.free.clear();
     s.fails_below = std::max(s.fails_below, failed);
     return;
   }
   s.played_error = t.played_error(times, q->decoded);
   s.length_error = max_length_distortion(q->decoded);
   s.max_angle_rad = q->max_angle_rad;
-  s.codes = std::make_shared<const std::vector<std::int16_t>>(std::move(q->codes));
+  s.codes = std::make_shared<const std::vector<std::uint16_t>>(pack_codes(t, values, *q, free));
   s.keys = std::move(keys);
   s.done = true;
 }
@@ -171,7 +203,7 @@ bool quantize_fresh(const Track& t, const ReduceResult& r, Encoding enc, double 
       search_once(t, every.times, every.values, enc, std::numeric_limits<double>::infinity(), s,
                   t.memo->search(enc, true));
     }
-    if (s.done) known = detail::KnownCodes{t.values, *s.codes, s.free, r.source_index};
+    if (s.done) known = detail::KnownCodes{t.values, *s.codes, r.source_index, enc};
   }
   double failed = 0.0;
   std::optional<QuantizedTrack> q =
@@ -197,14 +229,16 @@ bool quantize_memoized(const Track& t, const ReduceResult& r, Encoding enc, doub
   if (!(s.max_angle_rad <= budget)) return false;  // the search's per-key test
   c.max_angle_rad = s.played_error;
   if (!(s.played_error + s.length_error <= budget)) return false;
-  c.codes = *s.codes;
-  c.values.resize(c.codes.size() / 4);
-  auto decode = [enc](std::int16_t code) {
+  const std::vector<std::uint16_t>& packed = *s.codes;
+  c.codes.resize(4 * packed.size());
+  c.values.resize(packed.size());
+  auto decode = [enc](int code) {
     return enc == Encoding::Int8 ? decode_snorm8(static_cast<std::int8_t>(code))
-                                 : decode_snorm16(code);
+                                 : decode_snorm16(static_cast<std::int16_t>(code));
   };
-  for (std::size_t k = 0; k < c.values.size(); ++k) {  // codes are x, y, z, w per key
-    const std::int16_t* code = &c.codes[4 * k];
+  for (std::size_t k = 0; k < packed.size(); ++k) {  // codes are x, y, z, w per key
+    const std::array<int, 4> code = detail::unpack_code(packed[k], r.values[k], enc);
+    for (int i = 0; i < 4; ++i) c.codes[4 * k + i] = static_cast<std::int16_t>(code[i]);
     c.values[k].x = decode(code[0]);
     c.values[k].y = decode(code[1]);
     c.values[k].z = decode(code[2]);

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "quantize_search.hpp"
 #include "reduce_math.hpp"
@@ -160,6 +161,48 @@ std::vector<Encoding> encodings_to_try(QuantizeMode mode) {
 
 namespace {
 
+int scale_of(Encoding e) { return e == Encoding::Int8 ? 127 : 32767; }
+int extra_of(Encoding e) { return e == Encoding::Int8 ? 1 : 0; }
+
+// KeySearch::best's lowest code tried for each component of the key searched.
+std::array<int, 4> lowest_codes(const glm::quat& searched, Encoding e) {
+  const glm::dquat src = normalized(to_d(searched));
+  const double f[4] = {src.x, src.y, src.z, src.w};
+  std::array<int, 4> lo{};
+  for (int i = 0; i < 4; ++i)
+    lo[i] = static_cast<int>(std::floor(f[i] * scale_of(e))) - extra_of(e);
+  return lo;
+}
+
+}  // namespace
+
+std::uint16_t detail::pack_code(const std::array<int, 4>& code, const glm::quat& searched,
+                                Encoding e) {
+  const std::array<int, 4> lo = lowest_codes(searched, e);
+  std::uint16_t p = 0;
+  for (int i = 0; i < 4; ++i) {
+    const int offset = code[i] - lo[i];
+    if (offset < 0 || offset > 3)
+      throw std::logic_error("pack_code: a code the search never tries");
+    p = static_cast<std::uint16_t>(p | offset << (2 * i));
+  }
+  return p;
+}
+
+std::array<int, 4> detail::unpack_code(std::uint16_t packed, const glm::quat& searched,
+                                       Encoding e) {
+  std::array<int, 4> c = lowest_codes(searched, e);
+  for (int i = 0; i < 4; ++i) c[i] += packed >> (2 * i) & 3;
+  return c;
+}
+
+glm::quat detail::KnownCodes::searched(std::size_t i) const {
+  const glm::quat u = to_f(normalized(to_d(source[i])));
+  return codes[i] & kPackedNegated ? -u : u;
+}
+
+namespace {
+
 // Whether key k of `values` is a key the known search saw, with the same value, and chose its
 // code with nothing refused by the previous-key filter. The superset's keys are the source's
 // made unit (as reduce makes them) with signs chained; the sign is read off the known code,
@@ -167,8 +210,8 @@ namespace {
 bool reusable(const detail::KnownCodes& known, std::span<const glm::quat> values, std::size_t k) {
   if (k >= known.index.size()) return false;
   const std::size_t i = known.index[k];
-  if (i >= known.source.size() || 4 * i + 3 >= known.codes.size() || i >= known.free.size() ||
-      !known.free[i])
+  if (i >= known.source.size() || i >= known.codes.size() ||
+      !(known.codes[i] & detail::kPackedFree))
     return false;
   const glm::quat u = to_f(normalized(to_d(known.source[i])));
   if (!(u == values[k]) && !(-u == values[k])) return false;

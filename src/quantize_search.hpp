@@ -11,15 +11,26 @@
 
 namespace rotclean::detail {
 
+// A key's code held in 8 bits instead of 64: the search only tries, per component, floor to
+// ceil of the unit key's component times the scale, widened by `extra` steps (one for bytes),
+// so a code is its offset from the lowest code tried (2 bits a component, bits 0-7), given the
+// key searched. Exact both ways. The bits above are the memo's (kPackedNegated, kPackedFree).
+std::uint16_t pack_code(const std::array<int, 4>& code, const glm::quat& searched, Encoding e);
+std::array<int, 4> unpack_code(std::uint16_t packed, const glm::quat& searched, Encoding e);
+constexpr std::uint16_t kPackedNegated = 0x100;  // the key searched: the unit source key negated
+constexpr std::uint16_t kPackedFree = 0x200;     // the previous-key filter refused no code for it
+
 // Codes a search over a superset of the keys chose (the memo's search over every key), to
 // reuse where that is exact (see KeySearch::reuse in quantize.cpp).
 struct KnownCodes {
-  std::span<const glm::quat> source;    // the superset's keys before reduce made them unit
-  std::span<const std::int16_t> codes;  // its codes, x, y, z, w per key
-  std::span<const std::uint8_t> free;   // 1 where its previous-key filter refused no code
-  std::span<const std::size_t> index;   // per key searched now: its index in the superset
+  std::span<const glm::quat> source;     // the superset's keys before reduce made them unit
+  std::span<const std::uint16_t> codes;  // its codes, packed with their marks (pack_code)
+  std::span<const std::size_t> index;    // per key searched now: its index in the superset
+  Encoding encoding = Encoding::Int16;
+  // The unit source key i as the superset's search saw it, and its code.
+  glm::quat searched(std::size_t i) const;
   std::array<int, 4> code(std::size_t i) const {
-    return {codes[4 * i], codes[4 * i + 1], codes[4 * i + 2], codes[4 * i + 3]};
+    return unpack_code(codes[i], searched(i), encoding);
   }
 };
 

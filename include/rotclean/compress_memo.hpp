@@ -66,9 +66,10 @@ struct CompressMemo {
     bool done = false;         // the fields below hold the whole search's result
     // Shared with the other search of the encoding when both searched the same keys (a track
     // that keeps every key: the every-key reduction's keys are the source's), `keys` saying which.
-    std::shared_ptr<const std::vector<std::int16_t>> codes;
-    std::string keys;                // a fingerprint of the times and keys searched
-    std::vector<std::uint8_t> free;  // per key: 1 where no code was refused for the previous key
+    // Packed, 2 bytes a key instead of 8 (quantize_search.hpp's pack_code, from the keys
+    // searched): on a long clip they are held for every track.
+    std::shared_ptr<const std::vector<std::uint16_t>> codes;
+    std::string keys;  // a fingerprint of the times and keys searched
     double max_angle_rad = 0.0;
     double played_error = 0.0;  // max_angle_error of the decoded keys against the source
     double length_error = 0.0;  // max_length_distortion of the decoded keys
