@@ -37,7 +37,7 @@ done
 inputs+=("$@")
 
 options=("" "--no-reduce --quantize float" "--player both" "--meshopt" "--max-error-mm 1"
-  "--shared-times" "--drop-rest" "--quantize 8")
+  "--shared-times" "--drop-rest" "--quantize 8" "--rate 30")
 
 strip='import json, os, sys
 skip = {"seconds", "input", "output"} | set(os.environ.get("IDENTITY_IGNORE", "").split())
