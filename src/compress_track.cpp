@@ -230,20 +230,10 @@ bool quantize_memoized(const Track& t, const ReduceResult& r, Encoding enc, doub
   c.max_angle_rad = s.played_error;
   if (!(s.played_error + s.length_error <= budget)) return false;
   const std::vector<std::uint16_t>& packed = *s.codes;
+  if (packed.size() != r.values.size()) return false;  // not the key set searched: never here
   c.codes.resize(4 * packed.size());
   c.values.resize(packed.size());
-  auto decode = [enc](int code) {
-    return enc == Encoding::Int8 ? decode_snorm8(static_cast<std::int8_t>(code))
-                                 : decode_snorm16(static_cast<std::int16_t>(code));
-  };
-  for (std::size_t k = 0; k < packed.size(); ++k) {  // codes are x, y, z, w per key
-    const std::array<int, 4> code = detail::unpack_code(packed[k], r.values[k], enc);
-    for (int i = 0; i < 4; ++i) c.codes[4 * k + i] = static_cast<std::int16_t>(code[i]);
-    c.values[k].x = decode(code[0]);
-    c.values[k].y = decode(code[1]);
-    c.values[k].z = decode(code[2]);
-    c.values[k].w = decode(code[3]);
-  }
+  detail::unpack_codes(packed, r.values, enc, c.codes, c.values);
   return true;
 }
 

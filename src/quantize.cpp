@@ -165,7 +165,7 @@ int scale_of(Encoding e) { return e == Encoding::Int8 ? 127 : 32767; }
 int extra_of(Encoding e) { return e == Encoding::Int8 ? 1 : 0; }
 
 // KeySearch::best's lowest code tried for each component of the key searched.
-std::array<int, 4> lowest_codes(const glm::quat& searched, Encoding e) {
+inline std::array<int, 4> lowest_codes(const glm::quat& searched, Encoding e) {
   const glm::dquat src = normalized(to_d(searched));
   const double f[4] = {src.x, src.y, src.z, src.w};
   std::array<int, 4> lo{};
@@ -194,6 +194,25 @@ std::array<int, 4> detail::unpack_code(std::uint16_t packed, const glm::quat& se
   std::array<int, 4> c = lowest_codes(searched, e);
   for (int i = 0; i < 4; ++i) c[i] += packed >> (2 * i) & 3;
   return c;
+}
+
+void detail::unpack_codes(std::span<const std::uint16_t> packed,
+                          std::span<const glm::quat> searched, Encoding e,
+                          std::span<std::int16_t> codes, std::span<glm::quat> decoded) {
+  const int scale = scale_of(e);
+  for (std::size_t k = 0; k < packed.size(); ++k) {
+    const std::array<int, 4> lo = lowest_codes(searched[k], e);
+    float f[4];
+    for (int i = 0; i < 4; ++i) {
+      const int c = lo[i] + (packed[k] >> (2 * i) & 3);
+      codes[4 * k + static_cast<std::size_t>(i)] = static_cast<std::int16_t>(c);
+      f[i] = decode(c, scale);
+    }
+    decoded[k].x = f[0];
+    decoded[k].y = f[1];
+    decoded[k].z = f[2];
+    decoded[k].w = f[3];
+  }
 }
 
 glm::quat detail::KnownCodes::searched(std::size_t i) const {

@@ -17,6 +17,9 @@ namespace rotclean::detail {
 // key searched. Exact both ways. The bits above are the memo's (kPackedNegated, kPackedFree).
 std::uint16_t pack_code(const std::array<int, 4>& code, const glm::quat& searched, Encoding e);
 std::array<int, 4> unpack_code(std::uint16_t packed, const glm::quat& searched, Encoding e);
+// unpack_code over a whole key set: the codes (x, y, z, w per key) and the keys they decode to.
+void unpack_codes(std::span<const std::uint16_t> packed, std::span<const glm::quat> searched,
+                  Encoding e, std::span<std::int16_t> codes, std::span<glm::quat> decoded);
 constexpr std::uint16_t kPackedNegated = 0x100;  // the key searched: the unit source key negated
 constexpr std::uint16_t kPackedFree = 0x200;     // the previous-key filter refused no code for it
 

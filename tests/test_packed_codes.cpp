@@ -67,6 +67,22 @@ TEST(PackedCodes, SearchedCodesDecodeToTheSearchedKeys) {
                                     q->codes[4 * k + 3]};
       EXPECT_EQ(detail::unpack_code(detail::pack_code(c, keys[k], e), keys[k], e), c) << k;
     }
+    // The whole set at once: the same codes, and the keys the search decoded, bit for bit.
+    std::vector<std::uint16_t> packed;
+    for (std::size_t k = 0; k < keys.size(); ++k)
+      packed.push_back(detail::pack_code(
+          {q->codes[4 * k], q->codes[4 * k + 1], q->codes[4 * k + 2], q->codes[4 * k + 3]}, keys[k],
+          e));
+    std::vector<std::int16_t> codes(4 * keys.size());
+    std::vector<glm::quat> decoded(keys.size());
+    detail::unpack_codes(packed, keys, e, codes, decoded);
+    EXPECT_EQ(codes, q->codes);
+    for (std::size_t k = 0; k < keys.size(); ++k) {
+      EXPECT_EQ(decoded[k].x, q->decoded[k].x) << k;
+      EXPECT_EQ(decoded[k].y, q->decoded[k].y) << k;
+      EXPECT_EQ(decoded[k].z, q->decoded[k].z) << k;
+      EXPECT_EQ(decoded[k].w, q->decoded[k].w) << k;
+    }
   }
 }
 
