@@ -19,12 +19,6 @@ namespace {
 // The values bytes of an every-key candidate of n keys (its times being the shared input).
 std::size_t values_bytes(std::size_t n, Encoding e) { return encoded_bytes(n, e) - 4 * n; }
 
-// Bit for bit (a float's -0 is not its +0 here).
-template <class A, class B>
-bool same_bytes(const A& a, const B& b) {
-  return std::ranges::equal(bytes_of(a), bytes_of(b));
-}
-
 }  // namespace
 
 bool Compressor::limits_apply(std::size_t i) const {

@@ -5,15 +5,14 @@
 #include "clean_tracks.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
-#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <numbers>
 #include <optional>
 #include <set>
 
+#include "content_set.hpp"
 #include "parallel.hpp"
 #include "rotclean/budget.hpp"
 #include "rotclean/compress_memo.hpp"
@@ -102,10 +101,7 @@ void set_keys(Candidate& c, Interpolation interp, std::vector<float> times,
 // (on a long clip, a copy per track and per candidate held).
 void reuse_source_times(Candidate& c, const RotationTrack& src) {
   auto same = [&](const SharedArray<float>& t) {
-    return !t.shares(src.times) && t.size() == src.times.size() &&
-           std::equal(t.begin(), t.end(), src.times.begin(), [](float a, float b) {
-             return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b);
-           });
+    return !t.shares(src.times) && same_bytes(t, src.times);
   };
   if (same(c.write->times)) c.write.edit().times = src.times;
   if (c.decoded && same(c.decoded->times)) c.decoded->times = src.times;

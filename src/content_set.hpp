@@ -27,6 +27,12 @@ std::span<const unsigned char> bytes_of(const SharedArray<T>& v) {
   return bytes_of(std::span<const T>(v));
 }
 
+// Two arrays bit for bit (a float's -0 is not its +0 here).
+template <class A, class B>
+bool same_bytes(const A& a, const B& b) {
+  return std::ranges::equal(bytes_of(a), bytes_of(b));
+}
+
 class ContentSet {
  public:
   using Parts = std::array<std::span<const unsigned char>, 3>;

@@ -3,9 +3,9 @@
 // (meshopt-compressed views decoded first), and the rotation, translation and scale tracks
 // built; weights and other pointers are counted and passed through.
 #include <cmath>
-#include <cstring>
 #include <limits>
 
+#include "content_set.hpp"
 #include "fingerprint.hpp"
 #include "gltf_accessor.hpp"
 #include "gltf_loader.hpp"
@@ -132,9 +132,7 @@ SharedArray<float> Loader::shared_times(std::vector<float> t) {
   f.add(t.size());
   f.add(t.data(), t.size() * sizeof(float));
   auto [it, fresh] = distinct_inputs.try_emplace(f.bytes());
-  if (!fresh && it->second.size() == t.size() &&
-      std::memcmp(it->second.data(), t.data(), t.size() * sizeof(float)) == 0)
-    return it->second;
+  if (!fresh && detail::same_bytes(it->second, t)) return it->second;
   SharedArray<float> shared(std::move(t));
   if (fresh) it->second = shared;
   return shared;
