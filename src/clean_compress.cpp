@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -75,21 +76,58 @@ bool within(const std::vector<double>& measured, const std::vector<double>& boun
   return true;
 }
 
+// Keys first, first + 1, ... of a written track (packed keys decoded).
+void read_keys(const WrittenTrack& w, std::size_t first, std::span<glm::quat> out) {
+  if (w.packed())
+    w.packed()->keys(first, out);
+  else
+    std::copy_n(w->values.begin() + static_cast<std::ptrdiff_t>(first), out.size(), out.begin());
+}
+
+// Two written tracks' keys bit for bit, read in windows (no packed track is decoded whole).
+bool same_keys(const WrittenTrack& a, const WrittenTrack& b) {
+  const std::size_t n = a.keys();
+  if (b.keys() != n) return false;
+  if (!a.packed() && !b.packed()) return same_bytes(a->values, b->values);
+  std::array<glm::quat, 256> wa, wb;
+  for (std::size_t k = 0; k < n; k += wa.size()) {
+    const std::size_t count = std::min(wa.size(), n - k);
+    read_keys(a, k, std::span(wa.data(), count));
+    read_keys(b, k, std::span(wb.data(), count));
+    if (!same_bytes(std::span<const glm::quat>(wa.data(), count),
+                    std::span<const glm::quat>(wb.data(), count)))
+      return false;
+  }
+  return true;
+}
+
 // Rotation bytes the candidates store as the writer does: each distinct output and each distinct
 // time input once (meshopt's compression aside).
 std::size_t stored_bytes(const std::vector<Candidate>& cands) {
-  ContentSet inputs, outputs;
+  ContentSet inputs;
+  // Outputs by header and a fingerprint of their keys and tangents, confirmed key by key.
+  std::map<std::string, std::vector<const Candidate*>> outputs;
   std::size_t bytes = 0;
   for (const Candidate& c : cands) {
     if (c.dropped) continue;
     const RotationTrack& w = *c.write;
     const std::size_t keys = w.times.size();
-    const std::string header = std::to_string(int(c.encoding)) + "/" +
-                               std::to_string(c.meshopt_bits) + "/" +
-                               std::to_string(int(w.interpolation));
-    if (outputs.insert(header,
-                       {bytes_of(w.values), bytes_of(w.in_tangents), bytes_of(w.out_tangents)}))
+    Fingerprint f = c.write.packed() ? c.write.packed()->values : values_fingerprint(w.values);
+    f.add(w.in_tangents.size());
+    f.add(w.in_tangents.data(), w.in_tangents.size() * sizeof(glm::quat));
+    f.add(w.out_tangents.size());
+    f.add(w.out_tangents.data(), w.out_tangents.size() * sizeof(glm::quat));
+    const std::string key = std::to_string(int(c.encoding)) + "/" + std::to_string(c.meshopt_bits) +
+                            "/" + std::to_string(int(w.interpolation)) + "/" + f.bytes();
+    std::vector<const Candidate*>& same = outputs[key];
+    const bool seen = std::any_of(same.begin(), same.end(), [&](const Candidate* o) {
+      return same_bytes(o->write->in_tangents, w.in_tangents) &&
+             same_bytes(o->write->out_tangents, w.out_tangents) && same_keys(o->write, c.write);
+    });
+    if (!seen) {
+      same.push_back(&c);
       bytes += candidate_bytes(c) - 4 * keys;
+    }
     if (inputs.insert("", {bytes_of(w.times), {}, {}})) bytes += 4 * keys;
   }
   return bytes;
@@ -389,6 +427,17 @@ std::vector<double> node_bounds_mm(std::size_t nodes, double max_error_mm,
 std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animation& anim,
                                           std::span<const RotationTrack* const> reference,
                                           std::span<const RotationTrack* const> candidate,
+                                          MeasureOptions options, Player player,
+                                          std::span<const char> nodes) {
+  std::vector<PlayedTrack> played;
+  played.reserve(candidate.size());
+  for (const RotationTrack* t : candidate) played.push_back({t, nullptr});
+  return measure_for_player(skeleton, anim, reference, played, options, player, nodes);
+}
+
+std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animation& anim,
+                                          std::span<const RotationTrack* const> reference,
+                                          std::span<const PlayedTrack> candidate,
                                           MeasureOptions options, Player player,
                                           std::span<const char> nodes) {
   options.reference_blend = Blend::Slerp;  // the source as a glTF player plays it

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "measure_subset.hpp"
 #include "rotclean/clean.hpp"
 #include "rotclean/document.hpp"
 #include "rotclean/skeleton.hpp"
@@ -78,6 +79,11 @@ std::vector<double> node_bounds_mm(std::size_t nodes, double max_error_mm,
 std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animation& anim,
                                           std::span<const RotationTrack* const> reference,
                                           std::span<const RotationTrack* const> candidate,
+                                          MeasureOptions options, Player player,
+                                          std::span<const char> nodes = {});
+std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animation& anim,
+                                          std::span<const RotationTrack* const> reference,
+                                          std::span<const PlayedTrack> candidate,
                                           MeasureOptions options, Player player,
                                           std::span<const char> nodes = {});
 

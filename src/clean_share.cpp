@@ -57,24 +57,50 @@ Candidate Compressor::every_key_candidate(std::size_t i, double tol) const {
 // The written track one copy for all: while a candidate holds track i's every-key keys in an
 // encoding, a later one of that encoding shares them when its keys are the same (they are: the
 // codes of a fixed key set do not depend on the tolerance; compared anyway, so nothing rests on
-// it). Once no candidate holds them, they are freed.
+// it). Once no candidate holds them, they are freed. They are held packed where the memo's
+// search over the track's own keys gives them (packed_keys.hpp): every track's are held at once.
 void Compressor::share_every_key(std::size_t i, Candidate& full) const {
   if (full.decoded || full.meshopt_bits != 0 || i >= cleaned.size()) return;
   const std::lock_guard<std::mutex> lock(every_key_mutex);
   if (every_key_written.size() != cleaned.size()) every_key_written.resize(cleaned.size());
-  std::weak_ptr<RotationTrack>& slot =
-      every_key_written[i][static_cast<std::size_t>(full.encoding)];
-  std::shared_ptr<RotationTrack> kept = slot.lock();
+  EveryKey& slot = every_key_written[i][static_cast<std::size_t>(full.encoding)];
+  std::shared_ptr<RotationTrack> kept = slot.track.lock();
+  std::shared_ptr<const PackedKeys> packed = slot.packed.lock();
   const RotationTrack& w = *full.write;
   if (!kept) {
+    packed = pack_every_key(i, full);
     kept = std::make_shared<RotationTrack>(full.write.take());
-    slot = kept;
-  } else if (!(kept->interpolation == w.interpolation && same_bytes(kept->times, w.times) &&
-               same_bytes(kept->values, w.values) && same_bytes(kept->in_tangents, w.in_tangents) &&
-               same_bytes(kept->out_tangents, w.out_tangents))) {
-    return;
+    if (packed) kept->values = std::vector<glm::quat>();  // freed: a move, not a clear
+    slot = {kept, packed};
+  } else {
+    const bool same_keys = packed ? packed->size() == w.values.size() &&
+                                        packed->values == values_fingerprint(w.values) &&
+                                        packed_equals(*packed, w.values)
+                                  : same_bytes(kept->values, w.values);
+    if (!(same_keys && kept->interpolation == w.interpolation && same_bytes(kept->times, w.times) &&
+          same_bytes(kept->in_tangents, w.in_tangents) &&
+          same_bytes(kept->out_tangents, w.out_tangents)))
+      return;
   }
-  full.write.share(kept);
+  full.write.share(kept, packed);
+}
+
+// Track i's every-key candidate packed: when the memo's search over the track's every key
+// holds its codes and they decode to the candidate's keys.
+std::shared_ptr<const PackedKeys> Compressor::pack_every_key(std::size_t i,
+                                                             const Candidate& full) const {
+  using Keys = CompressMemo::Search::Keys;
+  if (i >= memos.size() || full.encoding == Encoding::Float || full.write.packed()) return nullptr;
+  const RotationTrack& w = *full.write;
+  if (w.interpolation != Interpolation::Linear) return nullptr;
+  for (bool plain : {true, false}) {
+    const CompressMemo::Search& s = memos[i].search(full.encoding, plain);
+    if (!s.done || s.searched == Keys::Other) continue;
+    std::optional<PackedKeys> p =
+        packed_keys(s.codes, cleaned[i].values, s.searched == Keys::Unit, full.encoding, w.values);
+    if (p) return std::make_shared<const PackedKeys>(std::move(*p));
+  }
+  return nullptr;
 }
 
 namespace {

@@ -376,6 +376,14 @@ void Compressor::one_key_constants(std::vector<Candidate>& out) const {
       if (!(q == v.front())) return false;
     return true;
   };
+  auto all_keys_equal = [&](const WrittenTrack& w) {
+    const PackedKeys* p = w.packed();
+    if (!p) return all_equal(w->values);
+    const glm::quat first = p->key(0);
+    for (std::size_t k = 1; k < p->size(); ++k)
+      if (!(p->key(k) == first)) return false;
+    return true;
+  };
   std::vector<std::size_t> still;
   bool spanned = false;
   for (std::size_t i = 0; i < out.size(); ++i) {
@@ -384,8 +392,8 @@ void Compressor::one_key_constants(std::vector<Candidate>& out) const {
     const RotationTrack& w = *c.write;
     const bool blend =
         w.interpolation == Interpolation::Linear || w.interpolation == Interpolation::Step;
-    if (blend && w.times.size() >= 2 && w.values.size() == w.times.size() && all_equal(w.values) &&
-        (!c.decoded || all_equal(c.decoded->values))) {
+    if (blend && w.times.size() >= 2 && c.write.keys() == w.times.size() &&
+        all_keys_equal(c.write) && (!c.decoded || all_equal(c.decoded->values))) {
       still.push_back(i);
     } else if (covers(w.times, anim)) {
       spanned = true;
@@ -467,11 +475,16 @@ void Compressor::run_shared(const std::vector<std::size_t>& idx,
 
 namespace {
 
-// A played track's interpolation, key count, times and values (their bit patterns).
-void add_track(Fingerprint& f, const RotationTrack& t) {
-  f.add(static_cast<std::uint64_t>(t.interpolation) << 56 ^ t.times.size() << 28 ^ t.values.size());
+// A played track's interpolation, key count, times and values (their bit patterns; packed keys
+// by the fingerprint of what they decode to).
+void add_track(Fingerprint& f, const PlayedTrack& p) {
+  const RotationTrack& t = *p.track;
+  const std::size_t keys = p.packed ? p.packed->size() : t.values.size();
+  f.add(static_cast<std::uint64_t>(t.interpolation) << 56 ^ t.times.size() << 28 ^ keys);
   f.add(t.times.data(), t.times.size() * sizeof(float));
-  f.add(t.values.data(), t.values.size() * sizeof(glm::quat));
+  const Fingerprint v = p.packed ? p.packed->values : values_fingerprint(t.values);
+  f.add(v.a);
+  f.add(v.b);
 }
 
 }  // namespace
@@ -479,10 +492,10 @@ void add_track(Fingerprint& f, const RotationTrack& t) {
 // The reference's tracks and the candidates' played tracks, as the metric takes them.
 void Compressor::pointers(const std::vector<Candidate>& cands,
                           std::vector<const RotationTrack*>& ref,
-                          std::vector<const RotationTrack*>& cand) const {
+                          std::vector<PlayedTrack>& cand) const {
   for (std::size_t i = 0; i < cands.size(); ++i) {
     ref.push_back(reference[i]);
-    cand.push_back(&cands[i].played());
+    cand.push_back(cands[i].played());
   }
 }
 
@@ -502,10 +515,13 @@ MeasureOptions Compressor::measure_options(double grid_hz) const {
 std::vector<Fingerprint> Compressor::chain_fingerprints(const std::vector<Candidate>& cands,
                                                         double grid_hz) const {
   const std::size_t n = skeleton.parent.size();
-  std::vector<const RotationTrack*> ref, cand;
+  std::vector<const RotationTrack*> ref;
+  std::vector<PlayedTrack> cand;
   pointers(cands, ref, cand);
   const MeasureOptions mo = measure_options(grid_hz);
-  const std::vector<float> grid = dense_grid(anim, ref, cand, mo);
+  std::vector<const RotationTrack*> cand_times;  // the grid reads times only
+  for (const PlayedTrack& p : cand) cand_times.push_back(p.track);
+  const std::vector<float> grid = dense_grid(anim, ref, cand_times, mo);
   Fingerprint root;
   root.add(static_cast<std::uint64_t>(mo.angles) << 32 ^ static_cast<std::uint64_t>(grid.size()));
   root.add(grid.data(), grid.size() * sizeof(float));
@@ -562,7 +578,8 @@ std::vector<NodeError> Compressor::measure(const std::vector<Candidate>& cands,
 std::vector<NodeError> Compressor::measure_fresh(const std::vector<Candidate>& cands,
                                                  double grid_hz,
                                                  std::span<const char> nodes) const {
-  std::vector<const RotationTrack*> ref, cand;
+  std::vector<const RotationTrack*> ref;
+  std::vector<PlayedTrack> cand;
   pointers(cands, ref, cand);
   return measure_for_player(skeleton, anim, ref, cand, measure_options(grid_hz), options.player,
                             nodes);

@@ -12,6 +12,8 @@
 
 #include "clean_compress.hpp"
 #include "fingerprint.hpp"
+#include "measure_subset.hpp"
+#include "packed_keys.hpp"
 #include "rotclean/budget.hpp"
 #include "rotclean/compress_memo.hpp"
 #include "rotclean/metric.hpp"
@@ -21,36 +23,49 @@ namespace rotclean::detail {
 // A candidate's written track: its own, or one it shares read-only with other candidates (a
 // track's every-key candidate is the same at every tolerance that picks its encoding, and the
 // passes the refinement holds would otherwise each keep a copy: on a long clip, most of the
-// memory). Reading never copies; edit() and take() copy a shared track first.
+// memory). A shared every-key track may also hold its keys packed (packed_keys.hpp): then the
+// track holds its times and interpolation and no values, and packed() its keys. Reading never
+// copies; edit() and take() copy a shared track first, and decode packed keys.
 class WrittenTrack {
  public:
   WrittenTrack() = default;
   WrittenTrack& operator=(RotationTrack t) {
     own_ = std::move(t);
     shared_.reset();
+    packed_.reset();
     return *this;
   }
   const RotationTrack& operator*() const { return shared_ ? *shared_ : own_; }
   const RotationTrack* operator->() const { return &**this; }
+  const PackedKeys* packed() const { return packed_.get(); }
+  std::size_t keys() const { return packed_ ? packed_->size() : (**this).values.size(); }
   RotationTrack& edit() {
-    if (shared_) *this = RotationTrack(*shared_);
+    if (shared_ || packed_) *this = copy();
     return own_;
   }
-  void share(std::shared_ptr<RotationTrack> t) {
+  void share(std::shared_ptr<RotationTrack> t, std::shared_ptr<const PackedKeys> packed = {}) {
     own_ = RotationTrack{};
     shared_ = std::move(t);
+    packed_ = std::move(packed);
   }
   // The track, moved out where this holds the only reference (the caller's last use of it).
   RotationTrack take() {
     if (!shared_) return std::move(own_);
-    RotationTrack t = shared_.use_count() == 1 ? std::move(*shared_) : RotationTrack(*shared_);
+    RotationTrack t = packed_ || shared_.use_count() > 1 ? copy() : std::move(*shared_);
     shared_.reset();
+    packed_.reset();
     return t;
   }
 
  private:
+  RotationTrack copy() const {
+    RotationTrack t = **this;
+    if (packed_) t.values = packed_->keys();
+    return t;
+  }
   RotationTrack own_;
   std::shared_ptr<RotationTrack> shared_;  // never written through while shared
+  std::shared_ptr<const PackedKeys> packed_;
 };
 
 // One track as the pipeline would store it.
@@ -64,7 +79,9 @@ struct Candidate {
   bool dropped = false;
   double tolerance_rad = 0.0;
 
-  const RotationTrack& played() const { return decoded ? *decoded : *write; }
+  PlayedTrack played() const {
+    return decoded ? PlayedTrack{&*decoded, nullptr} : PlayedTrack{&*write, write.packed()};
+  }
 };
 
 // The angle between two rotations in radians (quat.hpp's angle_deg).
@@ -113,7 +130,11 @@ struct Compressor {
   MeasureMemo* measured = nullptr;
   // Per track and encoding, the every-key candidate's written track, shared by the candidates
   // of every pass that holds it (every_key_candidate). Guarded: tracks run on several jobs.
-  mutable std::vector<std::array<std::weak_ptr<RotationTrack>, 3>> every_key_written = {};
+  struct EveryKey {
+    std::weak_ptr<RotationTrack> track;
+    std::weak_ptr<const PackedKeys> packed;
+  };
+  mutable std::vector<std::array<EveryKey, 3>> every_key_written = {};
   mutable std::mutex every_key_mutex = {};
 
   // The source's own storage, when it is no larger than `c` (ties keep the source).
@@ -126,6 +147,7 @@ struct Compressor {
   // Track i with every key (LINEAR, quantized within `tol`), as share_source_times compares it.
   Candidate every_key_candidate(std::size_t i, double tol) const;
   void share_every_key(std::size_t i, Candidate& full) const;  // see every_key_written
+  std::shared_ptr<const PackedKeys> pack_every_key(std::size_t i, const Candidate& full) const;
   // Whether LINEAR track i, collapsed to a constant, keeps a last key: it starts or ends the
   // clip, whose duration a player takes from its inputs.
   bool keeps_duration(std::size_t i) const;
@@ -183,7 +205,7 @@ struct Compressor {
   // local angles: its errors are the report's.
   std::vector<NodeError> measure(const std::vector<Candidate>& cands, double grid_hz) const;
   void pointers(const std::vector<Candidate>& cands, std::vector<const RotationTrack*>& ref,
-                std::vector<const RotationTrack*>& cand) const;
+                std::vector<PlayedTrack>& cand) const;
   MeasureOptions measure_options(double grid_hz) const;
   std::vector<Fingerprint> chain_fingerprints(const std::vector<Candidate>& cands,
                                               double grid_hz) const;

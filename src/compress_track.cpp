@@ -130,23 +130,44 @@ bool same_float_bits(const glm::quat& a, const glm::quat& b) {
 // kPackedNegated where the key searched is the track's key k made unit and negated (KnownCodes
 // reads a code back from the track's key) and kPackedFree where `free` says no code was refused
 // for it. A key searched that is neither that key nor its negation (a set with midpoints) is
-// never marked free, so no code is ever read back for it.
+// never marked free, so no code is ever read back for it. Where every key searched is the
+// track's own, as stored or made unit, up to sign, kPackedFlip marks the negated ones and
+// `searched` says which (CompressMemo::Search::searched).
 std::vector<std::uint16_t> pack_codes(const Track& t, std::span<const glm::quat> values,
                                       const QuantizedTrack& q,
-                                      const std::vector<std::uint8_t>& free) {
+                                      const std::vector<std::uint8_t>& free,
+                                      CompressMemo::Search::Keys& searched) {
   using namespace reduce_detail;
+  using Keys = CompressMemo::Search::Keys;
   std::vector<std::uint16_t> packed(values.size());
+  const bool own = values.size() == t.values.size();
+  bool as_stored = own, unit = own;
+  std::vector<bool> unit_flip(own ? values.size() : 0);
   for (std::size_t k = 0; k < values.size(); ++k) {
     const std::array<int, 4> c = {q.codes[4 * k], q.codes[4 * k + 1], q.codes[4 * k + 2],
                                   q.codes[4 * k + 3]};
     packed[k] = detail::pack_code(c, values[k], q.encoding);
-    if (values.size() != t.values.size() || k >= free.size() || !free[k]) continue;
+    if (!own) continue;
+    if (same_float_bits(-t.values[k], values[k]))
+      packed[k] |= detail::kPackedFlip;
+    else if (!same_float_bits(t.values[k], values[k]))
+      as_stored = false;
     const glm::quat u = to_f(normalized(to_d(t.values[k])));
-    if (same_float_bits(-u, values[k]))
+    const bool negated = same_float_bits(-u, values[k]);
+    unit_flip[k] = negated;
+    if (!negated && !same_float_bits(u, values[k])) unit = false;
+    if (k >= free.size() || !free[k]) continue;
+    if (negated)
       packed[k] |= detail::kPackedNegated | detail::kPackedFree;
     else if (same_float_bits(u, values[k]))
       packed[k] |= detail::kPackedFree;
   }
+  searched = as_stored ? Keys::AsStored : unit ? Keys::Unit : Keys::Other;
+  if (searched != Keys::AsStored)
+    for (std::size_t k = 0; k < packed.size(); ++k) {
+      packed[k] &= static_cast<std::uint16_t>(~detail::kPackedFlip);
+      if (searched == Keys::Unit && unit_flip[k]) packed[k] |= detail::kPackedFlip;
+    }
   return packed;
 }
 
@@ -179,7 +200,8 @@ void search_once(const Track& t, std::span<const float> times, std::span<const g
   s.played_error = t.played_error(times, q->decoded);
   s.length_error = max_length_distortion(q->decoded);
   s.max_angle_rad = q->max_angle_rad;
-  s.codes = std::make_shared<const std::vector<std::uint16_t>>(pack_codes(t, values, *q, free));
+  s.codes = std::make_shared<const std::vector<std::uint16_t>>(
+      pack_codes(t, values, *q, free, s.searched));
   s.keys = std::move(keys);
   s.done = true;
 }

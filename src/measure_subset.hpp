@@ -11,6 +11,7 @@
 #include <span>
 #include <vector>
 
+#include "packed_keys.hpp"
 #include "rotclean/metric.hpp"
 #include "rotclean/skeleton.hpp"
 
@@ -21,10 +22,24 @@ namespace rotclean::detail {
 void world_matrices(const Skeleton& skeleton, const Pose& pose, std::vector<glm::dmat4>& world,
                     bool normalize_rotations, std::span<const char> active);
 
+// A candidate's track as the metric plays it: the track's own keys, or (packed) its times and
+// interpolation with the keys decoded from `packed` where they are read. A null track: the
+// reference's.
+struct PlayedTrack {
+  const RotationTrack* track = nullptr;
+  const PackedKeys* packed = nullptr;
+};
+
 // measure_worst() for the nodes marked in `nodes` (every node when empty).
 std::vector<NodeError> measure_worst(const Skeleton& skeleton, const Animation& anim,
                                      std::span<const RotationTrack* const> reference,
                                      std::span<const RotationTrack* const> candidate,
+                                     const MeasureOptions& options,
+                                     std::span<const CandidatePlay> plays,
+                                     std::span<const char> nodes);
+std::vector<NodeError> measure_worst(const Skeleton& skeleton, const Animation& anim,
+                                     std::span<const RotationTrack* const> reference,
+                                     std::span<const PlayedTrack> candidate,
                                      const MeasureOptions& options,
                                      std::span<const CandidatePlay> plays,
                                      std::span<const char> nodes);

@@ -28,27 +28,47 @@ const RotationTrack& reference_track(const Animation& anim,
   return i < reference.size() && reference[i] ? *reference[i] : anim.rotations[i].track;
 }
 
-const RotationTrack* candidate_track(std::span<const RotationTrack* const> candidate,
-                                     std::size_t i) {
-  return i < candidate.size() ? candidate[i] : nullptr;
+const detail::PlayedTrack* candidate_track(std::span<const detail::PlayedTrack> candidate,
+                                           std::size_t i) {
+  return i < candidate.size() && candidate[i].track ? &candidate[i] : nullptr;
+}
+
+// Whether packed keys play as `ref` up to signs: plays_same_up_to_signs over windows that
+// overlap by one key (its test looks at each key and the one before), most ending at the first.
+bool packed_plays_same(const detail::PackedKeys& packed, const std::vector<glm::quat>& ref) {
+  const std::size_t n = ref.size();
+  if (packed.size() != n) return false;
+  std::array<glm::quat, 256> window;
+  for (std::size_t first = 0; first < n;) {
+    const std::size_t start = first == 0 ? 0 : first - 1;
+    const std::size_t count = std::min(window.size(), n - start);
+    const std::span<glm::quat> keys(window.data(), count);
+    packed.keys(start, keys);
+    if (!plays_same_up_to_signs(keys, std::span<const glm::quat>(ref).subspan(start, count)))
+      return false;
+    first = start + count;
+  }
+  return true;
 }
 
 // Whether `play` plays candidate track i exactly as the reference's track is played (the same
 // keys, blend and normalization): then the reference's value is used and that track adds no
 // error to that play (a lossless clean's tracks, for players that renormalize).
 bool plays_as_reference(const Animation& anim, std::span<const RotationTrack* const> reference,
-                        std::span<const RotationTrack* const> candidate, std::size_t i,
+                        std::span<const detail::PlayedTrack> candidate, std::size_t i,
                         const CandidatePlay& play, const MeasureOptions& options) {
   if (play.blend != options.reference_blend) return false;
-  const RotationTrack* c = candidate_track(candidate, i);
-  if (!c) return true;
+  const detail::PlayedTrack* played = candidate_track(candidate, i);
+  if (!played) return true;
   if (play.as_decoded != options.reference_as_decoded) return false;
+  const RotationTrack* c = played->track;
   const RotationTrack& r = reference_track(anim, reference, i);
-  if (c == &r) return true;
+  if (c == &r && !played->packed) return true;
   if (c->interpolation != r.interpolation || c->interpolation == Interpolation::CubicSpline ||
-      c->times != r.times || c->values.size() != r.values.size())
+      c->times != r.times)
     return false;
-  return plays_same_up_to_signs(c->values, r.values);
+  if (played->packed) return packed_plays_same(*played->packed, r.values);
+  return c->values.size() == r.values.size() && plays_same_up_to_signs(c->values, r.values);
 }
 
 void normalize_all(std::span<glm::dquat> rotations) {
@@ -82,7 +102,7 @@ std::vector<float> dense_grid(const Animation& anim,
   };
   for (std::size_t i = 0; i < anim.rotations.size(); ++i) {
     add_track(reference_track(anim, reference, i).times);
-    if (const RotationTrack* c = candidate_track(candidate, i)) add_track(c->times);
+    if (i < candidate.size() && candidate[i]) add_track(candidate[i]->times);
   }
   for (const Vec3Channel& ch : anim.translations) add_track(ch.track.times);
   for (const Vec3Channel& ch : anim.scales) add_track(ch.track.times);
@@ -127,7 +147,7 @@ struct Measurer {
   const Skeleton& skeleton;
   const Animation& anim;
   std::span<const RotationTrack* const> reference;
-  std::span<const RotationTrack* const> candidate;
+  std::span<const detail::PlayedTrack> candidate;
   const MeasureOptions& options;
   std::span<const CandidatePlay> plays;
   std::vector<bool> differs;  // the candidate may play the node's rotation differently
@@ -148,6 +168,7 @@ struct Measurer {
     std::vector<detail::TrackCursor> ref;
     std::vector<std::vector<std::optional<detail::TrackCursor>>> cand;
     std::vector<std::size_t> translation, scale;  // sample()'s hints per channel
+    std::vector<detail::DecodedKeys> decoded;     // per track, shared by its plays' cursors
   };
 
   Cursors cursors() const {
@@ -155,16 +176,21 @@ struct Measurer {
     c.translation.assign(anim.translations.size(), 0);
     c.scale.assign(anim.scales.size(), 0);
     const std::size_t tracks = anim.rotations.size();
+    c.decoded.resize(tracks);  // sized once: the cursors point into it
     for (std::size_t i = 0; i < tracks; ++i)
       c.ref.emplace_back(reference_track(anim, reference, i), options.reference_blend,
                          options.reference_as_decoded);
     for (const CandidatePlay& play : plays) {
       c.cand.emplace_back(tracks);
       for (std::size_t i = 0; i < tracks; ++i) {
-        const RotationTrack* track = candidate_track(candidate, i);
+        const detail::PlayedTrack* track = candidate_track(candidate, i);
         if (same[c.cand.size() - 1][i]) continue;
-        c.cand.back()[i].emplace(track ? *track : reference_track(anim, reference, i), play.blend,
-                                 play.as_decoded);
+        if (track)
+          c.cand.back()[i].emplace(*track->track, play.blend, play.as_decoded, track->packed,
+                                   &c.decoded[i]);
+        else
+          c.cand.back()[i].emplace(reference_track(anim, reference, i), play.blend,
+                                   play.as_decoded);
       }
     }
     return c;
@@ -410,9 +436,24 @@ std::vector<NodeError> detail::measure_worst(const Skeleton& skeleton, const Ani
                                              const MeasureOptions& options,
                                              std::span<const CandidatePlay> plays,
                                              std::span<const char> nodes) {
+  std::vector<PlayedTrack> played;
+  played.reserve(candidate.size());
+  for (const RotationTrack* t : candidate) played.push_back({t, nullptr});
+  return measure_worst(skeleton, anim, reference, played, options, plays, nodes);
+}
+
+std::vector<NodeError> detail::measure_worst(const Skeleton& skeleton, const Animation& anim,
+                                             std::span<const RotationTrack* const> reference,
+                                             std::span<const PlayedTrack> candidate,
+                                             const MeasureOptions& options,
+                                             std::span<const CandidatePlay> plays,
+                                             std::span<const char> nodes) {
   const std::size_t n = skeleton.parent.size();
   if (!nodes.empty() && nodes.size() != n) nodes = {};
-  const std::vector<float> grid = dense_grid(anim, reference, candidate, options);
+  std::vector<const RotationTrack*> candidate_times;  // the grid reads times only
+  candidate_times.reserve(candidate.size());
+  for (const PlayedTrack& t : candidate) candidate_times.push_back(t.track);
+  const std::vector<float> grid = dense_grid(anim, reference, candidate_times, options);
   Measurer m{skeleton,
              anim,
              reference,

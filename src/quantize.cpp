@@ -4,10 +4,12 @@
 #include "rotclean/quantize.hpp"
 
 #include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
+#include "packed_keys.hpp"
 #include "quantize_search.hpp"
 #include "reduce_math.hpp"
 #include "rotclean/playback.hpp"
@@ -213,6 +215,49 @@ void detail::unpack_codes(std::span<const std::uint16_t> packed,
     decoded[k].z = f[2];
     decoded[k].w = f[3];
   }
+}
+
+glm::quat detail::PackedKeys::key(std::size_t k) const {
+  const std::uint16_t p = (*codes)[k];
+  glm::quat searched = unit ? to_f(normalized(to_d(source[k]))) : source[k];
+  if (p & kPackedFlip) searched = -searched;
+  const std::array<int, 4> lo = lowest_codes(searched, encoding);
+  const int scale = scale_of(encoding);
+  glm::quat q;
+  q.x = decode(lo[0] + (p & 3), scale);
+  q.y = decode(lo[1] + (p >> 2 & 3), scale);
+  q.z = decode(lo[2] + (p >> 4 & 3), scale);
+  q.w = decode(lo[3] + (p >> 6 & 3), scale);
+  return q;
+}
+
+void detail::PackedKeys::keys(std::size_t first, std::span<glm::quat> out) const {
+  for (std::size_t j = 0; j < out.size(); ++j) out[j] = key(first + j);
+}
+
+std::vector<glm::quat> detail::PackedKeys::keys() const {
+  std::vector<glm::quat> out(size());
+  keys(0, out);
+  return out;
+}
+
+std::optional<detail::PackedKeys> detail::packed_keys(
+    std::shared_ptr<const std::vector<std::uint16_t>> codes, std::span<const glm::quat> source,
+    bool unit, Encoding e, std::span<const glm::quat> decoded) {
+  if (!codes || e == Encoding::Float || codes->size() != decoded.size() ||
+      source.size() != decoded.size())
+    return std::nullopt;
+  PackedKeys p{std::move(codes), source, unit, e, values_fingerprint(decoded)};
+  if (!packed_equals(p, decoded)) return std::nullopt;
+  return p;
+}
+
+bool detail::packed_equals(const PackedKeys& packed, std::span<const glm::quat> keys) {
+  if (packed.size() != keys.size()) return false;
+  auto bits = [](const glm::quat& q) { return std::bit_cast<std::array<std::uint32_t, 4>>(q); };
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    if (bits(packed.key(k)) != bits(keys[k])) return false;
+  return true;
 }
 
 glm::quat detail::KnownCodes::searched(std::size_t i) const {

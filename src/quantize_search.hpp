@@ -22,6 +22,9 @@ void unpack_codes(std::span<const std::uint16_t> packed, std::span<const glm::qu
                   Encoding e, std::span<std::int16_t> codes, std::span<glm::quat> decoded);
 constexpr std::uint16_t kPackedNegated = 0x100;  // the key searched: the unit source key negated
 constexpr std::uint16_t kPackedFree = 0x200;     // the previous-key filter refused no code for it
+// The key searched: the track's key (as stored, or made unit: packed_keys.hpp) negated. Marked on
+// every key of a set searched over the track's own keys, whatever the previous-key filter did.
+constexpr std::uint16_t kPackedFlip = 0x400;
 
 // Codes a search over a superset of the keys chose (the memo's search over every key), to
 // reuse where that is exact (see KeySearch::reuse in quantize.cpp).

@@ -5,24 +5,33 @@
 
 namespace rotclean::detail {
 
-TrackCursor::TrackCursor(const RotationTrack& track, Blend blend, bool as_decoded)
+TrackCursor::TrackCursor(const RotationTrack& track, Blend blend, bool as_decoded,
+                         const PackedKeys* packed, DecodedKeys* shared)
     : track_(&track),
+      packed_(packed),
       blend_(blend),
       as_decoded_(as_decoded),
-      n_(std::min(track.times.size(), track.values.size())) {}
+      n_(std::min(track.times.size(), packed ? packed->size() : track.values.size())),
+      shared_(shared) {}
 
-glm::dquat TrackCursor::key(std::size_t k) const {
-  const glm::dquat d = reduce_detail::to_d(track_->values[k]);
+glm::dquat TrackCursor::key(std::size_t k) {
+  glm::dquat d;
+  if (packed_) {
+    d = reduce_detail::to_d((shared_ ? *shared_ : own_).get(*packed_, k));
+  } else {
+    d = reduce_detail::to_d(track_->values[k]);
+  }
   return as_decoded_ ? d : reduce_detail::normalized(d);
 }
 
 void TrackCursor::enter(std::size_t k) {
   if (arc_k_ == k) return;
   arc_k_ = k;
+  const glm::dquat a = key(k), b = key(k + 1);
   if (as_decoded_ && blend_ == Blend::Slerp) {
-    three_ = ThreeArc(key(k), key(k + 1));
+    three_ = ThreeArc(a, b);
   } else {
-    arc_ = reduce_detail::Arc(key(k), key(k + 1));
+    arc_ = reduce_detail::Arc(a, b);
   }
 }
 

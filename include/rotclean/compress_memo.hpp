@@ -70,6 +70,10 @@ struct CompressMemo {
     // searched): on a long clip they are held for every track.
     std::shared_ptr<const std::vector<std::uint16_t>> codes;
     std::string keys;  // a fingerprint of the times and keys searched
+    // How the keys searched relate to the track's own: each one is the track's key as stored
+    // (or made unit, as reduce makes it), negated where its code is marked so (kPackedFlip).
+    // Then the codes alone give the decoded keys (packed_keys.hpp).
+    enum class Keys { Other, AsStored, Unit } searched = Keys::Other;
     double max_angle_rad = 0.0;
     double played_error = 0.0;  // max_angle_error of the decoded keys against the source
     double length_error = 0.0;  // max_length_distortion of the decoded keys
