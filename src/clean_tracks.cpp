@@ -320,6 +320,11 @@ Candidate Compressor::compress_one(std::size_t i, double tol, LinearLimits* limi
     c.encoding = Encoding::Float;
     c.meshopt_bits = 0;
   }
+  // A candidate that keeps every key (it reads the source's times) is held once for every pass
+  // that picks it, packed where it can be. Where byte limits apply, every_key_candidate's are.
+  if (!c.dropped && !limits_apply(i) && src.interpolation == Interpolation::Linear &&
+      c.write->times.shares(src.times))
+    share_every_key(i, c);
   return c;
 }
 
