@@ -5,9 +5,12 @@
 // -fno-math-errno (CMakeLists.txt): the roots are never of negative numbers, and the errno call
 // GCC otherwise keeps blocks vectorization (the optimize attribute cannot turn it off).
 // Elsewhere the macro is empty and the kernels are plain scalar loops with the same results.
+// ThreadSanitizer builds get it empty too: target_clones' resolvers run before the TSan runtime
+// is up, and the process dies at load time.
 #pragma once
 
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && \
+    !defined(__SANITIZE_THREAD__)
 #define ROTCLEAN_VECTOR_KERNEL \
   __attribute__((target_clones("avx2", "default"), optimize("vect-cost-model=dynamic")))
 // ROTCLEAN_NO_TREE_PRE, beside it on a kernel whose iterations share a value (key k + 1 of one
