@@ -169,6 +169,11 @@ struct Measurer {
     std::vector<std::vector<std::optional<detail::TrackCursor>>> cand;
     std::vector<std::size_t> translation, scale;  // sample()'s hints per channel
     std::vector<detail::DecodedKeys> decoded;     // per track, shared by its plays' cursors
+    // The cursors point into `decoded`: moved, its buffer stays; a copy would point into this.
+    Cursors() = default;
+    Cursors(Cursors&&) = default;
+    Cursors(const Cursors&) = delete;
+    Cursors& operator=(const Cursors&) = delete;
   };
 
   Cursors cursors() const {
