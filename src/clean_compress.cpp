@@ -429,10 +429,8 @@ std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animat
                                           std::span<const RotationTrack* const> candidate,
                                           MeasureOptions options, Player player,
                                           std::span<const char> nodes) {
-  std::vector<PlayedTrack> played;
-  played.reserve(candidate.size());
-  for (const RotationTrack* t : candidate) played.push_back({t, nullptr});
-  return measure_for_player(skeleton, anim, reference, played, options, player, nodes);
+  return measure_for_player(skeleton, anim, reference, played_tracks(candidate), options, player,
+                            nodes);
 }
 
 std::vector<NodeError> measure_for_player(const Skeleton& skeleton, const Animation& anim,

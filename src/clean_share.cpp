@@ -73,10 +73,8 @@ void Compressor::share_every_key(std::size_t i, Candidate& full) const {
     if (packed) kept->values = std::vector<glm::quat>();  // freed: a move, not a clear
     slot = {kept, packed};
   } else {
-    const bool same_keys = packed ? packed->size() == w.values.size() &&
-                                        packed->values == values_fingerprint(w.values) &&
-                                        packed_equals(*packed, w.values)
-                                  : same_bytes(kept->values, w.values);
+    const bool same_keys =
+        packed ? packed_equals(*packed, w.values) : same_bytes(kept->values, w.values);
     if (!(same_keys && kept->interpolation == w.interpolation && same_bytes(kept->times, w.times) &&
           same_bytes(kept->in_tangents, w.in_tangents) &&
           same_bytes(kept->out_tangents, w.out_tangents)))

@@ -524,9 +524,7 @@ std::vector<Fingerprint> Compressor::chain_fingerprints(const std::vector<Candid
   std::vector<PlayedTrack> cand;
   pointers(cands, ref, cand);
   const MeasureOptions mo = measure_options(grid_hz);
-  std::vector<const RotationTrack*> cand_times;  // the grid reads times only
-  for (const PlayedTrack& p : cand) cand_times.push_back(p.track);
-  const std::vector<float> grid = dense_grid(anim, ref, cand_times, mo);
+  const std::vector<float> grid = dense_grid(anim, ref, cand, mo);
   Fingerprint root;
   root.add(static_cast<std::uint64_t>(mo.angles) << 32 ^ static_cast<std::uint64_t>(grid.size()));
   root.add(grid.data(), grid.size() * sizeof(float));

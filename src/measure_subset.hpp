@@ -30,6 +30,20 @@ struct PlayedTrack {
   const PackedKeys* packed = nullptr;
 };
 
+// Tracks played as they are (no packed keys).
+inline std::vector<PlayedTrack> played_tracks(std::span<const RotationTrack* const> tracks) {
+  std::vector<PlayedTrack> played;
+  played.reserve(tracks.size());
+  for (const RotationTrack* t : tracks) played.push_back({t, nullptr});
+  return played;
+}
+
+// dense_grid() for played tracks (the grid reads their times only).
+std::vector<float> dense_grid(const Animation& anim,
+                              std::span<const RotationTrack* const> reference,
+                              std::span<const PlayedTrack> candidate,
+                              const MeasureOptions& options);
+
 // measure_worst() for the nodes marked in `nodes` (every node when empty).
 std::vector<NodeError> measure_worst(const Skeleton& skeleton, const Animation& anim,
                                      std::span<const RotationTrack* const> reference,

@@ -441,10 +441,17 @@ std::vector<NodeError> detail::measure_worst(const Skeleton& skeleton, const Ani
                                              const MeasureOptions& options,
                                              std::span<const CandidatePlay> plays,
                                              std::span<const char> nodes) {
-  std::vector<PlayedTrack> played;
-  played.reserve(candidate.size());
-  for (const RotationTrack* t : candidate) played.push_back({t, nullptr});
-  return measure_worst(skeleton, anim, reference, played, options, plays, nodes);
+  return measure_worst(skeleton, anim, reference, played_tracks(candidate), options, plays, nodes);
+}
+
+std::vector<float> detail::dense_grid(const Animation& anim,
+                                      std::span<const RotationTrack* const> reference,
+                                      std::span<const PlayedTrack> candidate,
+                                      const MeasureOptions& options) {
+  std::vector<const RotationTrack*> tracks;
+  tracks.reserve(candidate.size());
+  for (const PlayedTrack& t : candidate) tracks.push_back(t.track);
+  return rotclean::dense_grid(anim, reference, tracks, options);
 }
 
 std::vector<NodeError> detail::measure_worst(const Skeleton& skeleton, const Animation& anim,
@@ -455,10 +462,7 @@ std::vector<NodeError> detail::measure_worst(const Skeleton& skeleton, const Ani
                                              std::span<const char> nodes) {
   const std::size_t n = skeleton.parent.size();
   if (!nodes.empty() && nodes.size() != n) nodes = {};
-  std::vector<const RotationTrack*> candidate_times;  // the grid reads times only
-  candidate_times.reserve(candidate.size());
-  for (const PlayedTrack& t : candidate) candidate_times.push_back(t.track);
-  const std::vector<float> grid = dense_grid(anim, reference, candidate_times, options);
+  const std::vector<float> grid = dense_grid(anim, reference, candidate, options);
   Measurer m{skeleton,
              anim,
              reference,

@@ -3,12 +3,13 @@
 // encoding.
 #include "rotclean/quantize.hpp"
 
+#include <algorithm>
 #include <array>
-#include <bit>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
+#include "content_set.hpp"
 #include "packed_keys.hpp"
 #include "quantize_search.hpp"
 #include "reduce_math.hpp"
@@ -254,9 +255,13 @@ std::optional<detail::PackedKeys> detail::packed_keys(
 
 bool detail::packed_equals(const PackedKeys& packed, std::span<const glm::quat> keys) {
   if (packed.size() != keys.size()) return false;
-  auto bits = [](const glm::quat& q) { return std::bit_cast<std::array<std::uint32_t, 4>>(q); };
-  for (std::size_t k = 0; k < keys.size(); ++k)
-    if (bits(packed.key(k)) != bits(keys[k])) return false;
+  std::array<glm::quat, 256> window;
+  for (std::size_t k = 0; k < keys.size(); k += window.size()) {
+    const std::span<glm::quat> decoded(window.data(), std::min(window.size(), keys.size() - k));
+    packed.keys(k, decoded);
+    if (!same_bytes(std::span<const glm::quat>(decoded), keys.subspan(k, decoded.size())))
+      return false;
+  }
   return true;
 }
 
